@@ -1,0 +1,33 @@
+# common/: the pure core. No DDS, no service code. One static library per module; each module's
+# sources are every .cpp under src/<module>/ (headers in include/speleo/<module>/).
+function(speleo_module name)
+  cmake_parse_arguments(M "" "" "DEPS" ${ARGN})
+  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/${name}/*.cpp")
+  if(NOT srcs)  # a module being started: headers only so far
+    add_library(speleo_${name} INTERFACE)
+    target_include_directories(speleo_${name} INTERFACE "${CMAKE_CURRENT_SOURCE_DIR}/include")
+    target_link_libraries(speleo_${name} INTERFACE ${M_DEPS})
+  else()
+    add_library(speleo_${name} STATIC ${srcs})
+    target_include_directories(speleo_${name} PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+    target_link_libraries(speleo_${name} PUBLIC ${M_DEPS} PRIVATE speleo_warnings)
+    set_target_properties(speleo_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  endif()
+  add_library(speleo::${name} ALIAS speleo_${name})
+endfunction()
+
+speleo_module(geometry DEPS Eigen3::Eigen)
+speleo_module(sensors DEPS speleo::geometry)
+speleo_module(gmm DEPS speleo::geometry)
+speleo_module(io DEPS speleo::gmm speleo::sensors nlohmann_json::nlohmann_json PNG::PNG)
+
+# PCL stays behind this one small reader module: linking pcl_io drags in VTK and Qt.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+speleo_module(io_pcl DEPS speleo::io)
+if(TARGET speleo_io_pcl)
+  get_target_property(io_pcl_type speleo_io_pcl TYPE)
+  if(io_pcl_type STREQUAL "STATIC_LIBRARY")
+    target_include_directories(speleo_io_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+    target_link_libraries(speleo_io_pcl PRIVATE ${PCL_LIBRARIES})
+  endif()
+endif()

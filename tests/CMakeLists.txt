@@ -1,0 +1,42 @@
+include(GoogleTest)
+
+# Support code shared by tests: locating outside data, temporary folders, running programs.
+file(GLOB support_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp")
+add_library(speleo_test_support STATIC ${support_srcs})
+target_include_directories(speleo_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/support")
+target_link_libraries(speleo_test_support PUBLIC GTest::gtest Eigen3::Eigen PRIVATE speleo_warnings)
+target_compile_definitions(speleo_test_support PRIVATE
+  SPELEO_DEFAULT_DATA_DIR="${SPELEO_DATA_DIR}"
+  SPELEO_BINARY_DIR="${CMAKE_BINARY_DIR}"
+  SPELEO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+# One test executable per folder under unit/ (and cli/), linking the libraries named here.
+function(speleo_test_suite folder)
+  cmake_parse_arguments(T "" "" "LIBS;LABELS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${folder}/*.cpp")
+  if(NOT srcs)
+    return()
+  endif()
+  string(REPLACE "/" "_" name "${folder}")
+  add_executable(test_${name} ${srcs})
+  target_link_libraries(test_${name} PRIVATE speleo_test_support GTest::gtest_main ${T_LIBS} speleo_warnings)
+  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${folder};${T_LABELS}")
+endfunction()
+
+speleo_test_suite(unit/geometry LIBS speleo::geometry)
+speleo_test_suite(unit/sensors LIBS speleo::sensors)
+speleo_test_suite(unit/gmm LIBS speleo::gmm speleo::sensors)
+speleo_test_suite(unit/io LIBS speleo::io speleo::io_pcl)
+speleo_test_suite(cli LIBS nlohmann_json::nlohmann_json speleo::io speleo::io_pcl)
+if(TARGET test_cli)
+  add_dependencies(test_cli speleo-gmm speleo-bench)
+endif()
+
+# Formatting is part of the suite: every C++ file under the source tree must match .clang-format.
+find_program(CLANG_FORMAT clang-format)
+if(CLANG_FORMAT)
+  add_test(NAME clang_format_check
+           COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh" "${CLANG_FORMAT}"
+           WORKING_DIRECTORY "${CMAKE_SOURCE_DIR}")
+  set_tests_properties(clang_format_check PROPERTIES LABELS "style")
+endif()

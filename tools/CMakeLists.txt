@@ -1,0 +1,11 @@
+# Command-line tools over common/. Each tool's logic sits in its own folder; main.cpp stays thin.
+find_package(CLI11 REQUIRED)
+
+file(GLOB gmm_cli_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_gmm/*.cpp")
+add_executable(speleo-gmm ${gmm_cli_srcs})
+target_link_libraries(speleo-gmm PRIVATE speleo::io speleo::io_pcl speleo::gmm CLI11::CLI11 speleo_warnings)
+
+file(GLOB bench_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_bench/*.cpp")
+add_executable(speleo-bench ${bench_srcs})
+target_link_libraries(speleo-bench PRIVATE speleo::io speleo::io_pcl speleo::gmm speleo::sensors CLI11::CLI11
+                                           speleo_warnings)
