@@ -9,3 +9,9 @@ file(GLOB bench_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_bench
 add_executable(speleo-bench ${bench_srcs})
 target_link_libraries(speleo-bench PRIVATE speleo::io speleo::io_pcl speleo::gmm speleo::sensors CLI11::CLI11
                                            speleo_warnings)
+
+file(GLOB sim_cli_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_sim/*.cpp")
+if(sim_cli_srcs)
+  add_executable(speleo-sim ${sim_cli_srcs})
+  target_link_libraries(speleo-sim PRIVATE speleo::sim speleo::io CLI11::CLI11 speleo_warnings)
+endif()
