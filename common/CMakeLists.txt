@@ -44,3 +44,8 @@ if(TARGET speleo_sim)
     target_link_libraries(speleo_sim PRIVATE assimp::assimp embree tinyxml2::tinyxml2 yaml-cpp)
   endif()
 endif()
+
+# The EM inner loops are written for the vectoriser: allow `#pragma omp simd` (no OpenMP runtime).
+if(TARGET speleo_gmm)
+  target_compile_options(speleo_gmm PRIVATE -fopenmp-simd)
+endif()

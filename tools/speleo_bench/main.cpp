@@ -1,1 +1,29 @@
-int main() { return 0; }
+// speleo-bench: measurements as ratios against a baseline run in the same process.
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "gmm_bench.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"speleo-bench: Speleo's benchmarks (each beside its baseline, in one process)"};
+  app.require_subcommand(1);
+  speleo::bench::GmmBenchOptions gmm;
+  auto* gmm_cmd =
+      app.add_subcommand("gmm", "fast EM vs the reference EM on a 640x480 frame and its 320x240 decimation");
+  gmm_cmd->add_option("--input", gmm.input, "organised .pcd/.ply frame (default: the synthetic tunnel)");
+  gmm_cmd->add_option("--components", gmm.components, "K")->check(CLI::Range(1, 65535));
+  gmm_cmd->add_option("--repeats", gmm.repeats, "fast fits per resolution")->check(CLI::Range(1, 10000));
+  gmm_cmd->add_option("--reference-iterations", gmm.reference_iterations, "reference EM iteration cap");
+  gmm_cmd->add_flag("--skip-full-reference", gmm.skip_full_reference, "no reference run at full resolution");
+  gmm_cmd->add_option("--output", gmm.output, "write the JSON results here");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (gmm_cmd->parsed()) return speleo::bench::run_gmm_bench(gmm);
+  } catch (const std::exception& e) {
+    std::cerr << "speleo-bench: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,60 @@
+#pragma once
+/// @file em_fit.hpp
+/// @brief Fitting a GMM with full covariances to a point cloud by expectation–maximisation.
+///
+/// fit_gmm() is the fast fitter used on robots: it fits on a seeded random subsample of the points,
+/// seeds with k-means++ and a few Lloyd iterations, and runs EM in single precision with truncated
+/// responsibilities (a point only updates components whose weighted density is within
+/// `truncation_nats` of its best component; the rest would receive less than e^-truncation_nats of it).
+/// reference_em.hpp holds the straightforward double-precision EM it is measured against.
+
+#include <cstdint>
+#include <string>
+
+#include "speleo/gmm/gaussian_mixture.hpp"
+#include "speleo/sensors/depth_image.hpp"
+
+namespace speleo::gmm {
+
+struct EmOptions {
+  int components = 100;                     ///< K
+  int max_iterations = 60;                  ///< EM iteration cap
+  double tolerance = 1e-3;                  ///< stop when the mean log-likelihood gains less (nats/point)
+  double covariance_regularisation = 1e-5;  ///< added to each covariance's diagonal (m^2; 1e-5 = 3.2 mm)
+  /// Fit on at most this many points (a seeded random subsample); 0 = all points. The model is
+  /// still scored and its support size still counted on every point.
+  std::size_t max_fit_points = 6000;
+  int kmeans_iterations = 4;      ///< Lloyd iterations after k-means++ seeding
+  int seeding_trials = 3;         ///< greedy k-means++ candidates per centre (1 = plain)
+  double truncation_nats = 12.0;  ///< responsibility truncation (see file comment)
+  /// A component whose effective point count falls below this is collapsed: it is re-seeded at the
+  /// worst-explained point (up to max_reseeds times per fit), then dropped if it collapses again.
+  double min_component_points = 3.0;
+  int max_reseeds = 20;
+  std::uint64_t seed = 1;  ///< subsampling and seeding
+
+  /// @throws std::invalid_argument naming the field that is out of range.
+  void validate() const;
+};
+
+struct FitResult {
+  GaussianMixture mixture;          ///< support_size = number of input points
+  int iterations = 0;               ///< EM iterations run
+  bool converged = false;           ///< tolerance reached before the cap
+  std::size_t points_used = 0;      ///< points the EM ran on (after subsampling)
+  double fit_log_likelihood = 0.0;  ///< mean log-likelihood on the points used, at the last E-step
+  int reseeded = 0;                 ///< collapsed components re-seeded
+  int dropped = 0;                  ///< components dropped (K returned = components - dropped)
+};
+
+/// Fast fit (see the file comment).
+/// @throws std::invalid_argument when options are invalid, a point is not finite, or K exceeds the
+///         number of points.
+[[nodiscard]] FitResult fit_gmm(const sensors::PointCloud& points, const EmOptions& options = {});
+
+namespace detail {
+/// Checks shared by both fitters. @throws std::invalid_argument.
+void check_fit_input(const sensors::PointCloud& points, const EmOptions& options);
+}  // namespace detail
+
+}  // namespace speleo::gmm

@@ -1,0 +1,22 @@
+#pragma once
+/// @file gmm_bench.hpp
+/// @brief `speleo-bench gmm`: fast EM beside the reference EM on a real depth frame, same process.
+
+#include <filesystem>
+#include <string>
+
+namespace speleo::bench {
+
+struct GmmBenchOptions {
+  std::filesystem::path input;  ///< organised cloud (.pcd/.ply) or empty for the synthetic tunnel
+  int components = 100;
+  int repeats = 15;  ///< fast fits per resolution (median reported)
+  int reference_iterations = 60;
+  bool skip_full_reference = false;  ///< skip the slow reference at full resolution
+  std::filesystem::path output;      ///< JSON results (written atomically); empty = stdout only
+};
+
+/// Runs the benchmark, prints a Markdown table, returns the process exit code.
+[[nodiscard]] int run_gmm_bench(const GmmBenchOptions& options);
+
+}  // namespace speleo::bench
