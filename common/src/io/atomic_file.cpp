@@ -1,6 +1,7 @@
 #include "speleo/io/atomic_file.hpp"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -62,7 +63,8 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view bytes
 std::string read_file(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw std::runtime_error(path.string() + ": file not found");
-  if (std::filesystem::is_directory(path, ec)) throw std::runtime_error(path.string() + ": is a folder, not a file");
+  if (std::filesystem::is_directory(path, ec))
+    throw std::runtime_error(path.string() + ": is a folder, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw std::runtime_error(path.string() + ": cannot open for reading");
   std::ostringstream ss;
