@@ -31,8 +31,12 @@ std::string data_skip_message(const std::string& relative) {
          " (set SPELEO_DATA_DIR or the CMake cache variable SPELEO_DATA_DIR)";
 }
 
-std::filesystem::path binary_dir() { return SPELEO_BINARY_DIR; }
-std::filesystem::path source_dir() { return SPELEO_SOURCE_DIR; }
+std::filesystem::path binary_dir() {
+  return SPELEO_BINARY_DIR;
+}
+std::filesystem::path source_dir() {
+  return SPELEO_SOURCE_DIR;
+}
 
 ScratchDir::ScratchDir() {
   std::random_device rd;

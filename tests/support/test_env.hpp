@@ -47,7 +47,7 @@ void write_file(const std::filesystem::path& path, const std::string& bytes);
 }  // namespace speleo::test
 
 /// Skips the current test when the outside data file is absent; binds its path to @p var.
-#define SPELEO_REQUIRE_DATA(var, relative)                                            \
-  const auto var##_opt = ::speleo::test::data_file(relative);                        \
-  if (!var##_opt) GTEST_SKIP() << ::speleo::test::data_skip_message(relative);       \
+#define SPELEO_REQUIRE_DATA(var, relative)                                     \
+  const auto var##_opt = ::speleo::test::data_file(relative);                  \
+  if (!var##_opt) GTEST_SKIP() << ::speleo::test::data_skip_message(relative); \
   const std::filesystem::path var = *var##_opt

@@ -45,13 +45,10 @@ nlohmann::json bench_resolution(const sensors::OrganisedCloud& frame, const GmmB
   }
   std::sort(times.begin(), times.end());
   const double fast_ll = fast.mixture.mean_log_likelihood(points);
-  row["fast"] = {{"median_ms", times[times.size() / 2]},
-                 {"min_ms", times.front()},
-                 {"max_ms", times.back()},
-                 {"iterations", fast.iterations},
-                 {"points_used", fast.points_used},
-                 {"components", fast.mixture.size()},
-                 {"mean_log_likelihood", fast_ll}};
+  row["fast"] = {
+      {"median_ms", times[times.size() / 2]}, {"min_ms", times.front()},         {"max_ms", times.back()},
+      {"iterations", fast.iterations},        {"points_used", fast.points_used}, {"cells", fast.cells},
+      {"components", fast.mixture.size()},    {"mean_log_likelihood", fast_ll}};
   std::fprintf(stderr, "  %dx%d fast: median %.2f ms, LL %.4f\n", frame.width, frame.height,
                times[times.size() / 2], fast_ll);
   if (run_reference) {

@@ -6,7 +6,9 @@
 namespace speleo::geometry {
 namespace {
 
-bool all_finite(const Eigen::MatrixXd& m) { return m.allFinite(); }
+bool all_finite(const Eigen::MatrixXd& m) {
+  return m.allFinite();
+}
 
 }  // namespace
 
@@ -36,15 +38,16 @@ Pose Pose::from_wire(const PoseWire& wire) {
 }
 
 Pose Pose::from_xyz_rpy(double x, double y, double z, double roll, double pitch, double yaw) {
-  const Eigen::Matrix3d r = (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-                             Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-                             Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-                                .toRotationMatrix();
+  const Eigen::Matrix3d r =
+      (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   return Pose(r, Eigen::Vector3d(x, y, z));
 }
 
 Pose Pose::from_translation_quaternion(const Eigen::Vector3d& t, const Eigen::Quaterniond& q) {
-  if (!std::isfinite(q.norm()) || q.norm() < 1e-12) throw std::invalid_argument("pose: degenerate quaternion");
+  if (!std::isfinite(q.norm()) || q.norm() < 1e-12)
+    throw std::invalid_argument("pose: degenerate quaternion");
   return Pose(q.normalized().toRotationMatrix(), t);
 }
 
@@ -57,7 +60,7 @@ PoseWire Pose::to_wire() const {
   const Eigen::Vector3d rv = rotation_vector();
   return {static_cast<float>(translation_.x()), static_cast<float>(translation_.y()),
           static_cast<float>(translation_.z()), static_cast<float>(rv.x()),
-          static_cast<float>(rv.y()),          static_cast<float>(rv.z())};
+          static_cast<float>(rv.y()),           static_cast<float>(rv.z())};
 }
 
 Pose Pose::compose(const Pose& other) const {

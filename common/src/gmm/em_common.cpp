@@ -25,6 +25,10 @@ void EmOptions::validate() const {
   require(std::isfinite(min_component_points) && min_component_points >= 0.0, "min_component_points",
           "must be >= 0");
   require(max_reseeds >= 0, "max_reseeds", "must be >= 0");
+  require(std::isfinite(overrelaxation_growth) && overrelaxation_growth >= 1.0, "overrelaxation_growth",
+          "must be >= 1");
+  require(std::isfinite(overrelaxation_max) && overrelaxation_max >= 1.0 && overrelaxation_max < 10.0,
+          "overrelaxation_max", "must be in [1, 10)");
   require(seeding_trials >= 1 && seeding_trials <= 64, "seeding_trials", "must be in 1..64");
 }
 
@@ -46,13 +50,21 @@ void check_fit_input(const sensors::PointCloud& points, const EmOptions& options
 
 std::vector<Eigen::Vector3d> kmeans_plus_plus(const std::vector<Eigen::Vector3d>& points, int k, int trials,
                                               std::mt19937_64& rng) {
+  return weighted_kmeans_plus_plus(points, std::vector<double>(points.size(), 1.0), k, trials, rng);
+}
+
+std::vector<Eigen::Vector3d> weighted_kmeans_plus_plus(const std::vector<Eigen::Vector3d>& points,
+                                                       const std::vector<double>& weights, int k, int trials,
+                                                       std::mt19937_64& rng) {
   std::vector<Eigen::Vector3d> centres;
   centres.reserve(static_cast<std::size_t>(k));
   std::uniform_int_distribution<std::size_t> uniform(0, points.size() - 1);
   centres.push_back(points[uniform(rng)]);
   std::vector<double> d2(points.size());
   double potential = 0.0;
-  for (std::size_t i = 0; i < points.size(); ++i) potential += d2[i] = (points[i] - centres[0]).squaredNorm();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    potential += d2[i] = weights[i] * (points[i] - centres[0]).squaredNorm();
+  }
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::vector<double> trial_d2(points.size()), best_d2(points.size());
   while (static_cast<int>(centres.size()) < k) {
@@ -69,7 +81,8 @@ std::vector<Eigen::Vector3d> kmeans_plus_plus(const std::vector<Eigen::Vector3d>
       }
       double trial_potential = 0.0;
       for (std::size_t i = 0; i < points.size(); ++i) {
-        trial_potential += trial_d2[i] = std::min(d2[i], (points[i] - points[pick]).squaredNorm());
+        trial_potential += trial_d2[i] =
+            std::min(d2[i], weights[i] * (points[i] - points[pick]).squaredNorm());
       }
       if (trial_potential < best_potential) {
         best_potential = trial_potential, best_pick = pick;

@@ -51,6 +51,7 @@ FitResult fit_gmm_reference(const sensors::PointCloud& points, const EmOptions& 
 
   FitResult result;
   result.points_used = pts.size();
+  result.cells = pts.size();
   const double total = static_cast<double>(pts.size());
   double previous = -std::numeric_limits<double>::infinity();
   std::vector<double> log_terms;

@@ -22,7 +22,8 @@ PointCloud OrganisedCloud::valid_points() const {
 
 namespace {
 template <typename T>
-std::vector<T> decimate_grid(const std::vector<T>& in, int width, int height, int step, int& out_w, int& out_h) {
+std::vector<T> decimate_grid(const std::vector<T>& in, int width, int height, int step, int& out_w,
+                             int& out_h) {
   if (step < 1) throw std::invalid_argument("decimate: step must be >= 1");
   out_w = (width + step - 1) / step;
   out_h = (height + step - 1) / step;

@@ -35,13 +35,17 @@ CameraIntrinsics CameraIntrinsics::decimated(int step) const {
   return k;
 }
 
-CameraIntrinsics CameraIntrinsics::kinect() { return CameraIntrinsics{}; }
+CameraIntrinsics CameraIntrinsics::kinect() {
+  return CameraIntrinsics{};
+}
 
-PinholeCamera::PinholeCamera(const CameraIntrinsics& intrinsics) : k_(intrinsics) { k_.validate(); }
+PinholeCamera::PinholeCamera(const CameraIntrinsics& intrinsics) : k_(intrinsics) {
+  k_.validate();
+}
 
 Eigen::Vector3f PinholeCamera::back_project(double u, double v, double z) const {
-  return Eigen::Vector3f(static_cast<float>((u - k_.cx) * z / k_.fx), static_cast<float>((v - k_.cy) * z / k_.fy),
-                         static_cast<float>(z));
+  return Eigen::Vector3f(static_cast<float>((u - k_.cx) * z / k_.fx),
+                         static_cast<float>((v - k_.cy) * z / k_.fy), static_cast<float>(z));
 }
 
 Eigen::Vector2d PinholeCamera::project(const Eigen::Vector3d& p) const {
@@ -55,8 +59,8 @@ Eigen::Vector3d PinholeCamera::ray_direction(double u, double v) const {
 PointCloud PinholeCamera::to_points(const DepthImage& image) const {
   if (image.width != k_.width || image.height != k_.height) {
     throw std::invalid_argument("camera: depth image is " + std::to_string(image.width) + "x" +
-                                std::to_string(image.height) + " but the camera is " + std::to_string(k_.width) +
-                                "x" + std::to_string(k_.height));
+                                std::to_string(image.height) + " but the camera is " +
+                                std::to_string(k_.width) + "x" + std::to_string(k_.height));
   }
   PointCloud out;
   out.reserve(image.depth_m.size());
@@ -80,7 +84,8 @@ OrganisedCloud PinholeCamera::to_organised_cloud(const DepthImage& image) const 
     for (int u = 0; u < image.width; ++u) {
       const float z = image.at(u, v);
       const std::size_t i = static_cast<std::size_t>(v) * image.width + u;
-      out.points[i] = (std::isfinite(z) && in_range(z)) ? back_project(u, v, z) : Eigen::Vector3f(nan, nan, nan);
+      out.points[i] =
+          (std::isfinite(z) && in_range(z)) ? back_project(u, v, z) : Eigen::Vector3f(nan, nan, nan);
     }
   }
   return out;

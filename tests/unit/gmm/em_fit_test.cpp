@@ -36,7 +36,7 @@ TEST(EmFit, RecoversTheMeansOfWellSeparatedBlobs) {
   const auto pts = truth.sample(20000, rng);
   EmOptions opt;
   opt.components = 4;
-  opt.max_fit_points = 0;
+  opt.target_cells = 0;
   const FitResult fit = fit_gmm(pts, opt);
   ASSERT_EQ(fit.mixture.size(), 4u);
   for (const auto& t : truth.components()) {

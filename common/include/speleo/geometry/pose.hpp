@@ -24,7 +24,8 @@ class Pose {
   /// From position and roll-pitch-yaw (radians, R = Rz(yaw) * Ry(pitch) * Rx(roll)).
   [[nodiscard]] static Pose from_xyz_rpy(double x, double y, double z, double roll, double pitch, double yaw);
   /// From position and a (not necessarily normalised) quaternion.
-  [[nodiscard]] static Pose from_translation_quaternion(const Eigen::Vector3d& t, const Eigen::Quaterniond& q);
+  [[nodiscard]] static Pose from_translation_quaternion(const Eigen::Vector3d& t,
+                                                        const Eigen::Quaterniond& q);
 
   [[nodiscard]] PoseWire to_wire() const;
   /// Rotation vector (axis * angle, angle in [0, pi]).
@@ -42,13 +43,17 @@ class Pose {
 
   /// Rotation angle between the two poses' rotations (radians) and translation distance.
   [[nodiscard]] double angle_to(const Pose& other) const;
-  [[nodiscard]] double distance_to(const Pose& other) const { return (translation_ - other.translation_).norm(); }
+  [[nodiscard]] double distance_to(const Pose& other) const {
+    return (translation_ - other.translation_).norm();
+  }
 
  private:
   Eigen::Matrix3d rotation_ = Eigen::Matrix3d::Identity();
   Eigen::Vector3d translation_ = Eigen::Vector3d::Zero();
 };
 
-[[nodiscard]] inline Pose operator*(const Pose& a, const Pose& b) { return a.compose(b); }
+[[nodiscard]] inline Pose operator*(const Pose& a, const Pose& b) {
+  return a.compose(b);
+}
 
 }  // namespace speleo::geometry

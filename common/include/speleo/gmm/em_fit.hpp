@@ -2,13 +2,15 @@
 /// @file em_fit.hpp
 /// @brief Fitting a GMM with full covariances to a point cloud by expectation–maximisation.
 ///
-/// fit_gmm() is the fast fitter used on robots: it fits on a seeded random subsample of the points,
-/// seeds with k-means++ and a few Lloyd iterations, and runs EM in single precision with truncated
-/// responsibilities (a point only updates components whose weighted density is within
-/// `truncation_nats` of its best component; the rest would receive less than e^-truncation_nats of it).
-/// reference_em.hpp holds the straightforward double-precision EM it is measured against.
+/// fit_gmm() is the fast fitter used on robots: it bins the points into voxel cells (sufficient
+/// statistics, see detail/point_cells.hpp), seeds with greedy k-means++ and a few Lloyd iterations on
+/// the cells, and runs EM in single precision over the cells with truncated responsibilities (a point only
+/// updates components whose weighted density is within `truncation_nats` of its best component; the rest
+/// would receive less than e^-truncation_nats of it). reference_em.hpp holds the straightforward
+/// double-precision EM it is measured against.
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 #include "speleo/gmm/gaussian_mixture.hpp"
@@ -21,9 +23,10 @@ struct EmOptions {
   int max_iterations = 60;                  ///< EM iteration cap
   double tolerance = 1e-3;                  ///< stop when the mean log-likelihood gains less (nats/point)
   double covariance_regularisation = 1e-5;  ///< added to each covariance's diagonal (m^2; 1e-5 = 3.2 mm)
-  /// Fit on at most this many points (a seeded random subsample); 0 = all points. The model is
-  /// still scored and its support size still counted on every point.
-  std::size_t max_fit_points = 6000;
+  /// The fast fitter bins points into voxels whose size it picks to give about this many cells,
+  /// and runs EM on the cells' sufficient statistics (count, mean, covariance): every point counts.
+  /// 0 = one cell per point (exact EM on all points, slow).
+  std::size_t target_cells = 10000;
   int kmeans_iterations = 4;      ///< Lloyd iterations after k-means++ seeding
   int seeding_trials = 3;         ///< greedy k-means++ candidates per centre (1 = plain)
   double truncation_nats = 12.0;  ///< responsibility truncation (see file comment)
@@ -31,6 +34,11 @@ struct EmOptions {
   /// worst-explained point (up to max_reseeds times per fit), then dropped if it collapses again.
   double min_component_points = 3.0;
   int max_reseeds = 20;
+  /// Adaptive over-relaxed EM: each step goes eta times as far as the EM update, eta growing by
+  /// overrelaxation_growth (up to overrelaxation_max) while the likelihood rises, reset to 1 otherwise.
+  bool overrelaxation = true;
+  double overrelaxation_growth = 1.5;
+  double overrelaxation_max = 3.0;
   std::uint64_t seed = 1;  ///< subsampling and seeding
 
   /// @throws std::invalid_argument naming the field that is out of range.
@@ -41,13 +49,33 @@ struct FitResult {
   GaussianMixture mixture;          ///< support_size = number of input points
   int iterations = 0;               ///< EM iterations run
   bool converged = false;           ///< tolerance reached before the cap
-  std::size_t points_used = 0;      ///< points the EM ran on (after subsampling)
+  std::size_t points_used = 0;      ///< points the EM ran on
+  std::size_t cells = 0;            ///< point cells the fast EM ran on (= points for the reference)
   double fit_log_likelihood = 0.0;  ///< mean log-likelihood on the points used, at the last E-step
   int reseeded = 0;                 ///< collapsed components re-seeded
   int dropped = 0;                  ///< components dropped (K returned = components - dropped)
 };
 
-/// Fast fit (see the file comment).
+/// @brief The fast fitter (see the file comment), keeping its working memory between frames.
+class GmmFitter {
+ public:
+  /// @throws std::invalid_argument when the options are invalid.
+  explicit GmmFitter(const EmOptions& options = {});
+  ~GmmFitter();
+  GmmFitter(GmmFitter&&) noexcept;
+  GmmFitter& operator=(GmmFitter&&) noexcept;
+
+  /// @throws std::invalid_argument when a point is not finite or K exceeds the number of points.
+  [[nodiscard]] FitResult fit(const sensors::PointCloud& points);
+  [[nodiscard]] const EmOptions& options() const { return options_; }
+
+ private:
+  struct Workspace;
+  EmOptions options_;
+  std::unique_ptr<Workspace> ws_;
+};
+
+/// Fast fit with a one-off GmmFitter (see the file comment).
 /// @throws std::invalid_argument when options are invalid, a point is not finite, or K exceeds the
 ///         number of points.
 [[nodiscard]] FitResult fit_gmm(const sensors::PointCloud& points, const EmOptions& options = {});

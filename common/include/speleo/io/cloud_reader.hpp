@@ -23,6 +23,7 @@ struct CloudReadOptions {
 /// Reads a cloud; organised inputs keep their layout (invalid points are NaN).
 /// @throws ReadError naming the file and the problem: missing file, unknown extension, corrupt or
 ///         truncated data, missing x/y/z fields, no valid point at all, a PNG without --camera, ...
-[[nodiscard]] sensors::OrganisedCloud read_cloud(const std::filesystem::path& path, const CloudReadOptions& options = {});
+[[nodiscard]] sensors::OrganisedCloud read_cloud(const std::filesystem::path& path,
+                                                 const CloudReadOptions& options = {});
 
 }  // namespace speleo::io

@@ -17,6 +17,10 @@ namespace speleo::gmm::detail {
 /// far, and the one that lowers the total squared distance most is kept (trials = 1: plain k-means++).
 [[nodiscard]] std::vector<Eigen::Vector3d> kmeans_plus_plus(const std::vector<Eigen::Vector3d>& points, int k,
                                                             int trials, std::mt19937_64& rng);
+/// The same with a weight per point (a point of weight w counts as w coincident points).
+[[nodiscard]] std::vector<Eigen::Vector3d> weighted_kmeans_plus_plus(
+    const std::vector<Eigen::Vector3d>& points, const std::vector<double>& weights, int k, int trials,
+    std::mt19937_64& rng);
 
 /// Zeroth, first and second moments of the points a component is responsible for.
 struct Moments {
@@ -28,6 +32,13 @@ struct Moments {
     n += r;
     sum += r * x;
     sum_sq.noalias() += r * x * x.transpose();
+  }
+  /// A cell of @p w points with mean @p x and within-cell covariance (diagonal, then xy xz yz).
+  void add_cell(double w, const Eigen::Vector3d& x, const Eigen::Vector3d& diag, const Eigen::Vector3d& off) {
+    add(w, x);
+    Eigen::Matrix3d s;
+    s << diag.x(), off.x(), off.y(), off.x(), diag.y(), off.z(), off.y(), off.z(), diag.z();
+    sum_sq.noalias() += w * s;
   }
 };
 
