@@ -1,0 +1,45 @@
+#pragma once
+/// @file participant.hpp
+/// @brief An owned DomainParticipant: built from typed options after the XML profiles are loaded, torn down
+/// (every contained entity) in the destructor.
+
+#include <map>
+#include <mutex>
+#include <string>
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "speleo/qos/participant_options.hpp"
+#include "speleo/qos/profiles.hpp"
+
+namespace speleo::qos {
+
+/// @brief Owns one DomainParticipant. Publishers and subscribers built on it must be destroyed first.
+class Participant {
+ public:
+  /// Loads @p profiles_file, validates @p options and creates the participant.
+  /// @throws std::invalid_argument on bad options, std::runtime_error when Fast DDS refuses.
+  explicit Participant(const ParticipantOptions& options,
+                       const std::filesystem::path& profiles_file = default_profiles_file());
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  [[nodiscard]] eprosima::fastdds::dds::DomainParticipant& get() const { return *participant_; }
+  [[nodiscard]] const ParticipantOptions& options() const { return options_; }
+
+  /// @brief The topic @p topic_name of type @p type, registering the type and creating the topic the first
+  /// time. @throws std::runtime_error when Fast DDS refuses.
+  [[nodiscard]] eprosima::fastdds::dds::Topic& topic(const std::string& topic_name,
+                                                     eprosima::fastdds::dds::TypeSupport type);
+
+ private:
+  ParticipantOptions options_;
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  std::mutex topics_mutex_;
+  std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;
+};
+
+}  // namespace speleo::qos

@@ -1,0 +1,97 @@
+#pragma once
+/// @file participant_options.hpp
+/// @brief Typed options for a Speleo DDS participant (transport, discovery, link budget) and the Fast DDS
+/// QoS built from them in C++ (participants and flow controllers are not in the XML profiles: see
+/// profiles/speleo_qos.xml for why).
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
+
+namespace speleo::qos {
+
+/// How DDS traffic leaves the process.
+enum class TransportKind {
+  kUdp,  ///< UDPv4 only, restricted to the whitelisted interfaces, discovery through the initial peers
+  kShm,  ///< shared memory only (processes on one host); cleans its /dev/shm segments on exit
+};
+
+/// @brief "udp" / "shm". @throws std::invalid_argument naming the value otherwise.
+[[nodiscard]] TransportKind parse_transport_kind(std::string_view text);
+[[nodiscard]] std::string_view to_string(TransportKind kind);
+
+/// @brief Transport settings. Defaults keep a test or one-machine mission on loopback: without a whitelist
+/// and initial peers Fast DDS multicasts discovery out of every interface.
+struct TransportOptions {
+  TransportKind kind = TransportKind::kUdp;
+  /// UDP: interfaces (IPv4 addresses) the participant may use. Empty = all interfaces.
+  std::vector<std::string> interface_whitelist = {"127.0.0.1"};
+  /// UDP: unicast addresses where peers' discovery is sought (ports follow from the domain id).
+  std::vector<std::string> initial_peers = {"127.0.0.1"};
+  /// UDP: socket receive buffer. The default 212 KB overflowed on a first burst of keyframes (see
+  /// PLATFORM.md); 4 MiB is this host's system maximum.
+  std::uint32_t receive_buffer_bytes = 4u * 1024u * 1024u;
+  std::uint32_t send_buffer_bytes = 1024u * 1024u;
+  /// Shared memory: size of this participant's segment (must hold a burst of samples).
+  std::uint32_t shm_segment_bytes = 8u * 1024u * 1024u;
+
+  /// @throws std::invalid_argument naming the first field out of range.
+  void validate() const;
+};
+
+/// @brief A robot's map-traffic budget: at most @p bytes_per_period bytes every @p period_ms milliseconds,
+/// enforced by a Fast DDS flow controller (the budget counts RTPS/UDP/IP headers too).
+struct LinkBudget {
+  std::uint32_t bytes_per_period = 3125;  ///< 3125 B per 100 ms = 0.25 Mbit/s
+  std::uint64_t period_ms = 100;
+
+  /// @throws std::invalid_argument naming the first field out of range.
+  void validate() const;
+  [[nodiscard]] double bits_per_second() const {
+    return 8.0 * static_cast<double>(bytes_per_period) * 1000.0 / static_cast<double>(period_ms);
+  }
+};
+
+/// @brief Everything a participant needs.
+struct ParticipantOptions {
+  std::uint32_t domain_id = 0;  ///< 0..232 (UDP ports 7400 + 250 * domain must fit)
+  std::string name = "speleo";
+  TransportOptions transport;
+  /// When set, the participant owns a flow controller (kLinkBudgetFlowController) that writers join with
+  /// use_link_budget().
+  std::optional<LinkBudget> link_budget;
+  /// A participant that stops announcing itself for this long is dropped by its peers (and its writers
+  /// unmatched). Fast DDS's default is 20 s; a killed robot should be noticed in seconds.
+  double lease_duration_s = 3.0;
+  double lease_announcement_s = 0.5;
+
+  /// @throws std::invalid_argument naming the first field out of range.
+  void validate() const;
+};
+
+/// The flow controller's name. A string literal: Fast DDS keeps the pointer, which must outlive every
+/// participant and writer that uses it.
+inline constexpr const char* kLinkBudgetFlowController = "speleo_link_budget";
+
+/// @brief The flow controller enforcing @p budget (FIFO, named kLinkBudgetFlowController).
+/// @throws std::invalid_argument when the budget is invalid.
+[[nodiscard]] std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_controller(
+    const LinkBudget& budget);
+
+/// @brief Participant QoS for @p options: name, transport, initial peers, lease, flow controller.
+/// @throws std::invalid_argument when the options are invalid (naming the field).
+[[nodiscard]] eprosima::fastdds::dds::DomainParticipantQos make_participant_qos(
+    const ParticipantOptions& options);
+
+/// @brief Makes @p qos publish ASYNCHRONOUSLY through the link-budget flow controller (a flow controller only
+/// acts on an asynchronous writer). The participant must have been built with a link budget.
+void use_link_budget(eprosima::fastdds::dds::DataWriterQos& qos);
+
+}  // namespace speleo::qos

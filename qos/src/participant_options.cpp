@@ -1,0 +1,135 @@
+/// @file participant_options.cpp
+/// @brief Validation of the typed participant options and the Fast DDS QoS built from them.
+
+#include "speleo/qos/participant_options.hpp"
+
+#include <arpa/inet.h>
+
+#include <cmath>
+#include <stdexcept>
+
+#include <fastdds/rtps/common/Locator.h>
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+
+namespace speleo::qos {
+namespace {
+
+using eprosima::fastdds::dds::DomainParticipantQos;
+using eprosima::fastrtps::Duration_t;
+
+[[noreturn]] void refuse(const std::string& field, const std::string& why) {
+  throw std::invalid_argument(field + ": " + why);
+}
+
+bool is_ipv4(const std::string& text) {
+  in_addr addr{};
+  return inet_pton(AF_INET, text.c_str(), &addr) == 1;
+}
+
+Duration_t to_duration(double seconds) {
+  const auto sec = static_cast<std::int32_t>(std::floor(seconds));
+  const auto nsec = static_cast<std::uint32_t>(std::llround((seconds - sec) * 1e9));
+  return Duration_t(sec, nsec);
+}
+
+void add_udp_transport(const TransportOptions& t, DomainParticipantQos& qos) {
+  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  udp->interfaceWhiteList = t.interface_whitelist;
+  udp->receiveBufferSize = t.receive_buffer_bytes;
+  udp->sendBufferSize = t.send_buffer_bytes;
+  qos.transport().user_transports.push_back(udp);
+  for (const std::string& peer : t.initial_peers) {
+    eprosima::fastrtps::rtps::Locator_t locator;  // port 0: Fast DDS tries the domain's well-known ports
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, peer);
+    qos.wire_protocol().builtin.initialPeersList.push_back(locator);
+  }
+}
+
+void add_shm_transport(const TransportOptions& t, DomainParticipantQos& qos) {
+  auto shm = std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>();
+  shm->segment_size(t.shm_segment_bytes);
+  qos.transport().user_transports.push_back(shm);
+}
+
+}  // namespace
+
+TransportKind parse_transport_kind(std::string_view text) {
+  if (text == "udp") return TransportKind::kUdp;
+  if (text == "shm") return TransportKind::kShm;
+  std::string why(text);  // built in steps: GCC 12 warns (-Wrestrict, falsely) on "'" + std::string(...)
+  why += " is not udp or shm";
+  refuse("transport.kind", why);
+}
+
+std::string_view to_string(TransportKind kind) {
+  return kind == TransportKind::kUdp ? "udp" : "shm";
+}
+
+void TransportOptions::validate() const {
+  for (const std::string& a : interface_whitelist) {
+    if (!is_ipv4(a)) refuse("transport.interface_whitelist", "'" + a + "' is not an IPv4 address");
+  }
+  for (const std::string& a : initial_peers) {
+    if (!is_ipv4(a)) refuse("transport.initial_peers", "'" + a + "' is not an IPv4 address");
+  }
+  if (receive_buffer_bytes != 0 && receive_buffer_bytes < 65536)
+    refuse("transport.receive_buffer_bytes", "must be 0 (system default) or at least 65536");
+  if (send_buffer_bytes != 0 && send_buffer_bytes < 65536)
+    refuse("transport.send_buffer_bytes", "must be 0 (system default) or at least 65536");
+  if (shm_segment_bytes < 512u * 1024u) refuse("transport.shm_segment_bytes", "must be at least 524288");
+}
+
+void LinkBudget::validate() const {
+  if (bytes_per_period < 512) refuse("link_budget.bytes_per_period", "must be at least 512 bytes");
+  if (bytes_per_period > static_cast<std::uint32_t>(INT32_MAX))
+    refuse("link_budget.bytes_per_period", "must fit a signed 32-bit integer");
+  if (period_ms < 1 || period_ms > 10000) refuse("link_budget.period_ms", "must be in 1..10000");
+}
+
+void ParticipantOptions::validate() const {
+  if (domain_id > 232) refuse("dds.domain_id", "must be in 0..232");
+  if (name.empty()) refuse("dds.name", "must not be empty");
+  transport.validate();
+  if (link_budget) link_budget->validate();
+  if (!(lease_duration_s >= 0.5 && lease_duration_s <= 3600.0))
+    refuse("dds.lease_duration_s", "must be in 0.5..3600");
+  if (!(lease_announcement_s > 0.0 && lease_announcement_s < lease_duration_s))
+    refuse("dds.lease_announcement_s", "must be positive and below lease_duration_s");
+}
+
+std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_controller(
+    const LinkBudget& budget) {
+  budget.validate();
+  auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();
+  fc->name = kLinkBudgetFlowController;
+  fc->scheduler = eprosima::fastdds::rtps::FlowControllerSchedulerPolicy::FIFO;
+  fc->max_bytes_per_period = static_cast<std::int32_t>(budget.bytes_per_period);
+  fc->period_ms = budget.period_ms;
+  return fc;
+}
+
+DomainParticipantQos make_participant_qos(const ParticipantOptions& options) {
+  options.validate();
+  DomainParticipantQos qos;
+  qos.name(options.name);
+  qos.transport().use_builtin_transports = false;
+  if (options.transport.kind == TransportKind::kUdp) {
+    add_udp_transport(options.transport, qos);
+  } else {
+    add_shm_transport(options.transport, qos);
+  }
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.leaseDuration = to_duration(options.lease_duration_s);
+  discovery.leaseDuration_announcementperiod = to_duration(options.lease_announcement_s);
+  if (options.link_budget) qos.flow_controllers().push_back(make_flow_controller(*options.link_budget));
+  return qos;
+}
+
+void use_link_budget(eprosima::fastdds::dds::DataWriterQos& qos) {
+  qos.publish_mode().kind = eprosima::fastdds::dds::ASYNCHRONOUS_PUBLISH_MODE;
+  qos.publish_mode().flow_controller_name = kLinkBudgetFlowController;
+}
+
+}  // namespace speleo::qos
