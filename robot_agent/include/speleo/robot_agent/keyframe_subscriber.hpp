@@ -1,0 +1,97 @@
+#pragma once
+/// @file keyframe_subscriber.hpp
+/// @brief Receives peers' keyframes on speleo/keyframes, validates them, counts rejections and sequence gaps
+/// per robot, and hands accepted keyframes to a callback.
+
+#include <array>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <optional>
+
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+
+#include "speleo/qos/event_counters.hpp"
+#include "speleo/qos/participant.hpp"
+#include "speleo/robot_agent/keyframe_message.hpp"
+
+namespace speleo::robot_agent {
+
+struct KeyframeSubscriberOptions {
+  KeyframeLimits limits;
+  /// Samples from this robot (normally the receiver's own id) are ignored.
+  std::optional<std::uint32_t> ignore_robot_id;
+};
+
+/// @brief Per-robot sequence accounting.
+struct PeerSequence {
+  std::uint64_t received = 0;       ///< samples from this robot (accepted or not)
+  std::uint64_t last_sequence = 0;  ///< highest sequence number seen
+  std::uint64_t gaps = 0;           ///< sequence numbers skipped (counting from 0)
+  std::uint64_t out_of_order = 0;   ///< samples at or below the highest seen
+};
+
+/// @brief Counters of a subscriber (a snapshot).
+struct KeyframeSubscriberStats {
+  std::uint64_t received = 0;  ///< valid samples taken from DDS (own robot excluded)
+  std::uint64_t accepted = 0;
+  std::uint64_t rejected = 0;
+  std::uint64_t sequence_gaps = 0;  ///< sum over robots
+  std::uint64_t ignored_own = 0;
+  std::array<std::uint64_t, kKeyframeRejectionCount> rejected_by_reason{};
+  std::map<std::uint32_t, PeerSequence> peers;
+  qos::ReaderEvents events;
+};
+
+/// @brief Owns a Subscriber and a listener-driven DataReader on the keyframe topic of @p participant.
+/// The callback runs on a DDS thread, once per accepted keyframe, with the raw message too.
+class KeyframeSubscriber {
+ public:
+  using Handler = std::function<void(const ReceivedKeyframe&, const speleo::Keyframe& raw)>;
+
+  /// @throws std::runtime_error when an entity cannot be created.
+  KeyframeSubscriber(qos::Participant& participant, const KeyframeSubscriberOptions& options,
+                     Handler handler);
+  ~KeyframeSubscriber();
+  KeyframeSubscriber(const KeyframeSubscriber&) = delete;
+  KeyframeSubscriber& operator=(const KeyframeSubscriber&) = delete;
+
+  [[nodiscard]] KeyframeSubscriberStats stats() const;
+  /// Waits until @p done(stats()) holds or @p timeout passes; returns whether it holds.
+  [[nodiscard]] bool wait_for(const std::function<bool(const KeyframeSubscriberStats&)>& done,
+                              std::chrono::milliseconds timeout) const;
+
+ private:
+  class Listener : public qos::CountingReaderListener {
+   public:
+    explicit Listener(KeyframeSubscriber& owner) : owner_(owner) {}
+    void on_data_available(eprosima::fastdds::dds::DataReader* reader) override;
+
+   protected:
+    void on_events_changed() override { owner_.wake_waiters(); }
+
+   private:
+    KeyframeSubscriber& owner_;
+  };
+
+  void take_all(eprosima::fastdds::dds::DataReader& reader);
+  void account(const speleo::Keyframe& msg);
+  void wake_waiters();
+
+  qos::Participant& participant_;
+  KeyframeSubscriberOptions options_;
+  Handler handler_;
+  mutable std::mutex mutex_;
+  KeyframeSubscriberStats stats_;
+  mutable std::mutex wait_mutex_;
+  mutable std::condition_variable changed_;
+  Listener listener_{*this};  // declared before the entities: it must outlive the reader
+  eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+};
+
+}  // namespace speleo::robot_agent

@@ -1,0 +1,81 @@
+/// @file keyframe_publisher.cpp
+/// @brief Publisher -> DataWriter on speleo/keyframes, profile speleo_keyframe_writer.
+
+#include "speleo/robot_agent/keyframe_publisher.hpp"
+
+#include <stdexcept>
+
+#include "speleo/idl/speleoPubSubTypes.h"
+#include "speleo/idl/topics.hpp"
+
+namespace speleo::robot_agent {
+
+using namespace eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+[[nodiscard]] eprosima::fastrtps::Duration_t to_duration(std::chrono::milliseconds ms) {
+  return {static_cast<std::int32_t>(ms.count() / 1000),
+          static_cast<std::uint32_t>((ms.count() % 1000) * 1000000)};
+}
+}  // namespace
+
+KeyframePublisher::KeyframePublisher(qos::Participant& participant, const KeyframePublisherOptions& options)
+    : participant_(participant), options_(options) {
+  if (options_.use_link_budget && !participant_.options().link_budget)
+    throw std::invalid_argument("keyframe publisher: use_link_budget needs a participant with a link budget");
+  Topic& topic =
+      participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
+  publisher_ = participant_.get().create_publisher(PUBLISHER_QOS_DEFAULT);
+  if (publisher_ == nullptr) throw std::runtime_error("keyframe publisher: could not create the publisher");
+  DataWriterQos wqos = qos::writer_qos(*publisher_, idl::kKeyframes.writer_profile);
+  if (options_.use_link_budget) qos::use_link_budget(wqos);
+  writer_ = publisher_->create_datawriter(&topic, wqos, &listener_);
+  if (writer_ == nullptr) {
+    participant_.get().delete_publisher(publisher_);
+    throw std::runtime_error("keyframe publisher: could not create the data writer (profile " +
+                             std::string(idl::kKeyframes.writer_profile) + ")");
+  }
+}
+
+KeyframePublisher::~KeyframePublisher() {
+  publisher_->delete_contained_entities();
+  participant_.get().delete_publisher(publisher_);
+}
+
+bool KeyframePublisher::publish(const gmm::KeyframeGmm& kf) {
+  const speleo::Keyframe msg = to_message(kf, {options_.robot_id, next_sequence_, 0}, options_.encoding);
+  return publish_message(msg);
+}
+
+bool KeyframePublisher::publish_message(const speleo::Keyframe& msg) {
+  next_sequence_ = msg.sequence_number() + 1;
+  // write() takes a non-const pointer but does not modify the sample.
+  if (!writer_->write(const_cast<speleo::Keyframe*>(&msg))) {
+    ++failures_;
+    return false;
+  }
+  ++published_;
+  bytes_ += speleo::Keyframe::getCdrSerializedSize(msg) + 4;  // + encapsulation header
+  return true;
+}
+
+KeyframePublisherStats KeyframePublisher::stats() const {
+  KeyframePublisherStats s;
+  s.keyframes_published = published_;
+  s.bytes_published = bytes_;
+  s.write_failures = failures_;
+  s.events = listener_.events();
+  return s;
+}
+
+bool KeyframePublisher::wait_for_readers(int readers, std::chrono::milliseconds timeout) const {
+  return listener_.wait_for([readers](const qos::WriterEvents& e) { return e.matched_readers >= readers; },
+                            timeout);
+}
+
+bool KeyframePublisher::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
+  return writer_->wait_for_acknowledgments(to_duration(timeout)) == ReturnCode_t::RETCODE_OK;
+}
+
+}  // namespace speleo::robot_agent

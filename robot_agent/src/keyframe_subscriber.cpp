@@ -1,0 +1,112 @@
+/// @file keyframe_subscriber.cpp
+/// @brief Subscriber -> DataReader on speleo/keyframes, profile speleo_keyframe_reader; validation and
+/// sequence accounting per robot.
+
+#include "speleo/robot_agent/keyframe_subscriber.hpp"
+
+#include <stdexcept>
+
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+
+#include "speleo/idl/speleoPubSubTypes.h"
+#include "speleo/idl/topics.hpp"
+
+namespace speleo::robot_agent {
+
+using namespace eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+KeyframeSubscriber::KeyframeSubscriber(qos::Participant& participant,
+                                       const KeyframeSubscriberOptions& options, Handler handler)
+    : participant_(participant), options_(options), handler_(std::move(handler)) {
+  Topic& topic =
+      participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
+  subscriber_ = participant_.get().create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+  if (subscriber_ == nullptr)
+    throw std::runtime_error("keyframe subscriber: could not create the subscriber");
+  const DataReaderQos rqos = qos::reader_qos(*subscriber_, idl::kKeyframes.reader_profile);
+  reader_ = subscriber_->create_datareader(&topic, rqos, &listener_);
+  if (reader_ == nullptr) {
+    participant_.get().delete_subscriber(subscriber_);
+    throw std::runtime_error("keyframe subscriber: could not create the data reader (profile " +
+                             std::string(idl::kKeyframes.reader_profile) + ")");
+  }
+}
+
+KeyframeSubscriber::~KeyframeSubscriber() {
+  subscriber_->delete_contained_entities();
+  participant_.get().delete_subscriber(subscriber_);
+}
+
+KeyframeSubscriberStats KeyframeSubscriber::stats() const {
+  KeyframeSubscriberStats s;
+  {
+    const std::lock_guard lock(mutex_);
+    s = stats_;
+  }
+  s.events = listener_.events();
+  return s;
+}
+
+bool KeyframeSubscriber::wait_for(const std::function<bool(const KeyframeSubscriberStats&)>& done,
+                                  std::chrono::milliseconds timeout) const {
+  std::unique_lock lock(wait_mutex_);
+  return changed_.wait_for(lock, timeout, [&] { return done(stats()); });
+}
+
+void KeyframeSubscriber::wake_waiters() {
+  { const std::lock_guard lock(wait_mutex_); }  // a waiter is either before its check or asleep
+  changed_.notify_all();
+}
+
+void KeyframeSubscriber::Listener::on_data_available(DataReader* reader) {
+  owner_.take_all(*reader);
+}
+
+void KeyframeSubscriber::take_all(DataReader& reader) {
+  speleo::Keyframe msg;
+  SampleInfo info;
+  while (reader.take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
+    if (!info.valid_data) continue;  // instance state change (writer gone), not a sample
+    if (options_.ignore_robot_id && msg.robot_id() == *options_.ignore_robot_id) {
+      const std::lock_guard lock(mutex_);
+      ++stats_.ignored_own;
+      continue;
+    }
+    account(msg);
+    KeyframeCheck check = from_message(msg, options_.limits);
+    {
+      const std::lock_guard lock(mutex_);
+      if (check) {
+        ++stats_.accepted;
+      } else {
+        ++stats_.rejected;
+        ++stats_.rejected_by_reason[static_cast<std::size_t>(check.reason)];
+      }
+    }
+    if (check && handler_) handler_(*check.value, msg);
+    wake_waiters();
+  }
+}
+
+void KeyframeSubscriber::account(const speleo::Keyframe& msg) {
+  const std::lock_guard lock(mutex_);
+  ++stats_.received;
+  const auto [it, first] = stats_.peers.try_emplace(msg.robot_id());
+  PeerSequence& peer = it->second;
+  const std::uint64_t seq = msg.sequence_number();
+  ++peer.received;
+  if (first) {
+    peer.gaps += seq;  // keyframes 0 .. seq-1 never arrived
+    peer.last_sequence = seq;
+  } else if (seq > peer.last_sequence) {
+    peer.gaps += seq - peer.last_sequence - 1;
+    peer.last_sequence = seq;
+  } else {
+    ++peer.out_of_order;
+  }
+  stats_.sequence_gaps = 0;
+  for (const auto& [id, p] : stats_.peers) stats_.sequence_gaps += p.gaps;
+}
+
+}  // namespace speleo::robot_agent
