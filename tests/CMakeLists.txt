@@ -44,3 +44,6 @@ endif()
 if(TARGET test_unit_sim AND TARGET speleo-sim)
   add_dependencies(test_unit_sim speleo-sim)
 endif()
+
+# Integration suite: real processes over DDS (needs idl/, qos/, robot_agent/).
+add_subdirectory(integration)

@@ -1,0 +1,14 @@
+# Integration suite (label "integration"): real separate processes over DDS (UDP loopback and shared
+# memory), each test in its own domain id. speleo-dds-probe is the process the tests start.
+find_package(CLI11 REQUIRED)
+file(GLOB probe_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/probe/*.cpp")
+add_executable(speleo-dds-probe ${probe_srcs})
+target_link_libraries(speleo-dds-probe PRIVATE speleo::robot_agent speleo::sensors nlohmann_json::nlohmann_json
+                                               CLI11::CLI11 speleo_warnings)
+
+file(GLOB integration_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/*.cpp")
+add_executable(test_integration ${integration_srcs})
+target_link_libraries(test_integration PRIVATE speleo_test_support GTest::gtest_main speleo::robot_agent
+                                               nlohmann_json::nlohmann_json speleo_warnings)
+add_dependencies(test_integration speleo-dds-probe)
+gtest_discover_tests(test_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "integration" TIMEOUT 60)

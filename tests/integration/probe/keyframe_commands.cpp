@@ -1,0 +1,120 @@
+/// @file keyframe_commands.cpp
+/// @brief publish-keyframes and receive-keyframes: the keyframe path over real DDS.
+
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "commands.hpp"
+#include "speleo/robot_agent/keyframe_publisher.hpp"
+#include "speleo/robot_agent/keyframe_subscriber.hpp"
+
+namespace speleo::probe {
+
+using robot_agent::KeyframePublisher;
+using robot_agent::KeyframeSubscriber;
+
+int publish_keyframes(const PublishKeyframesOptions& o) {
+  const std::vector<gmm::KeyframeGmm> keyframes = synthetic_keyframes(o.count, o.components);
+  std::ofstream dump;
+  if (!o.dump.empty()) dump.open(o.dump, std::ios::trunc);
+
+  qos::Participant participant(participant_options(o.common, "probe-keyframe-pub"));
+  robot_agent::KeyframePublisherOptions popt;
+  popt.robot_id = o.common.robot_id;
+  popt.encoding.compact = o.compact;
+  KeyframePublisher publisher(participant, popt);
+
+  nlohmann::json report = {{"role", "publish-keyframes"}, {"transport", o.common.transport}};
+  if (o.wait_readers > 0 && !publisher.wait_for_readers(o.wait_readers, seconds(o.wait_s))) {
+    report["error"] = "no reader matched in time";
+    std::cout << report.dump() << std::endl;
+    return 1;
+  }
+  const auto period = o.rate_hz > 0 ? std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / o.rate_hz))
+                                    : std::chrono::nanoseconds(0);
+  auto next = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < keyframes.size(); ++i) {
+    if (period.count() > 0) {
+      std::this_thread::sleep_until(next);  // pacing the publisher, not waiting for luck
+      next += period;
+    }
+    const speleo::Keyframe msg = robot_agent::to_message(
+        keyframes[i], {o.common.robot_id, publisher.next_sequence_number(), now_ns()}, popt.encoding);
+    if (publisher.publish_message(msg) && dump.is_open()) append_dump_line(dump, msg);
+  }
+  if (dump.is_open()) dump.close();
+  const bool acked = o.wait_readers == 0 || publisher.wait_for_acknowledgments(seconds(o.wait_s));
+  const robot_agent::KeyframePublisherStats s = publisher.stats();
+  report["written"] = s.keyframes_published;
+  report["bytes"] = s.bytes_published;
+  report["write_failures"] = s.write_failures;
+  report["acknowledged"] = acked;
+  report["matched_readers"] = s.events.matched_readers;
+  if (!o.ready.empty()) write_file_atomically(o.ready, report.dump());
+  if (o.hold_s > 0) report["stopped_by_signal"] = wait_for_stop_signal(seconds(o.hold_s));
+  std::cout << report.dump() << std::endl;
+  return s.write_failures == 0 && acked ? 0 : 1;
+}
+
+int receive_keyframes(const ReceiveKeyframesOptions& o) {
+  std::mutex mutex;
+  std::vector<double> latencies_ms;
+  std::ofstream dump;
+  if (!o.dump.empty()) dump.open(o.dump, std::ios::trunc);
+  const auto handler = [&](const robot_agent::ReceivedKeyframe& kf, const speleo::Keyframe& raw) {
+    const double latency_ms =
+        static_cast<double>(static_cast<std::int64_t>(now_ns() - kf.header.stamp_ns)) / 1e6;
+    const std::lock_guard lock(mutex);
+    latencies_ms.push_back(latency_ms);
+    if (dump.is_open()) append_dump_line(dump, raw);
+  };
+
+  qos::Participant participant(participant_options(o.common, "probe-keyframe-sub"));
+  KeyframeSubscriber subscriber(participant, {}, handler);
+  const auto all_in = [&](const robot_agent::KeyframeSubscriberStats& s) { return s.received >= o.expect; };
+  const bool complete = subscriber.wait_for(all_in, seconds(o.timeout_s));
+
+  nlohmann::json report = {
+      {"role", "receive-keyframes"}, {"transport", o.common.transport}, {"complete", complete}};
+  bool lost_ok = true;
+  if (o.until_writer_lost && complete) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool lost = subscriber.wait_for(
+        [](const robot_agent::KeyframeSubscriberStats& s) {
+          return s.events.liveliness_lost_total > 0 ||
+                 (s.events.matched_total > 0 && s.events.matched_writers == 0);
+        },
+        seconds(o.lost_timeout_s));
+    const robot_agent::KeyframeSubscriberStats s = subscriber.stats();
+    report["writer_lost"] = lost;
+    report["lost_noticed_at_ms"] = now_ns() / 1000000;
+    report["lost_wait_ms"] =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    report["lost_via"] = s.events.liveliness_lost_total > 0 ? "liveliness" : (lost ? "unmatched" : "none");
+    lost_ok = lost;
+  }
+  const robot_agent::KeyframeSubscriberStats s = subscriber.stats();
+  if (dump.is_open()) {
+    const std::lock_guard lock(mutex);
+    dump.close();
+  }
+  report["received"] = s.received;
+  report["accepted"] = s.accepted;
+  report["rejected"] = s.rejected;
+  report["sequence_gaps"] = s.sequence_gaps;
+  report["samples_lost"] = s.events.samples_lost;
+  report["matched_writers"] = s.events.matched_writers;
+  {
+    const std::lock_guard lock(mutex);
+    report["latency_ms"] = {{"p50", quantile(latencies_ms, 0.5)},
+                            {"p99", quantile(latencies_ms, 0.99)},
+                            {"max", quantile(latencies_ms, 1.0)},
+                            {"count", latencies_ms.size()}};
+  }
+  std::cout << report.dump() << std::endl;
+  return complete && lost_ok && s.rejected == 0 ? 0 : 1;
+}
+
+}  // namespace speleo::probe
