@@ -2,6 +2,7 @@
 /// @file keyframe_publisher.hpp
 /// @brief Publishes one robot's keyframes on speleo/keyframes (reliable, transient-local, keep-all).
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 
@@ -32,6 +33,7 @@ struct KeyframePublisherStats {
 
 /// @brief Owns a Publisher and a DataWriter on the keyframe topic of @p participant, built in that order;
 /// throws if any is refused; deletes them in its destructor. Must be destroyed before the participant.
+/// publish() is meant for one thread; stats() may be called from any.
 class KeyframePublisher {
  public:
   /// @throws std::runtime_error when an entity cannot be created, std::invalid_argument on bad options.
@@ -63,10 +65,11 @@ class KeyframePublisher {
   qos::CountingWriterListener listener_;  // declared before the entities: it must outlive the writer
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
-  std::uint64_t next_sequence_ = 0;
-  std::uint64_t published_ = 0;
-  std::uint64_t bytes_ = 0;
-  std::uint64_t failures_ = 0;
+  // Atomic so stats() may be read from another thread than the one publishing.
+  std::atomic<std::uint64_t> next_sequence_{0};
+  std::atomic<std::uint64_t> published_{0};
+  std::atomic<std::uint64_t> bytes_{0};
+  std::atomic<std::uint64_t> failures_{0};
 };
 
 }  // namespace speleo::robot_agent
