@@ -1,9 +1,11 @@
 #include "speleo/sim/depth_camera.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace speleo::sim {
 namespace {
@@ -14,16 +16,34 @@ std::uint64_t mix(std::uint64_t z) {
   return z ^ (z >> 31);
 }
 
-/// Two uniforms in (0, 1] from (seed, frame, pixel).
-void uniforms(std::uint64_t seed, std::uint64_t frame, std::uint64_t pixel, double& u1, double& u2,
-              double& u3) {
-  const std::uint64_t base = mix(seed * 0x9E3779B97F4A7C15ull + mix(frame + 0x632BE59BD9B4E019ull));
-  const std::uint64_t a = mix(base ^ (pixel * 0xD1B54A32D192ED03ull));
-  const std::uint64_t b = mix(a + 0x9E3779B97F4A7C15ull);
-  const std::uint64_t c = mix(b + 0x9E3779B97F4A7C15ull);
-  u1 = (static_cast<double>(a >> 11) + 1.0) * 0x1.0p-53;
-  u2 = (static_cast<double>(b >> 11) + 1.0) * 0x1.0p-53;
-  u3 = (static_cast<double>(c >> 11) + 1.0) * 0x1.0p-53;
+constexpr int kGaussBits = 12;
+
+/// Standard normal quantiles at the centres of 2^12 equal-probability bins: a table lookup per pixel
+/// instead of log/sqrt/cos (the quantisation, 1/4096 in probability, is far below sensor noise).
+const std::vector<float>& gauss_table() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(1u << kGaussBits);
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const double p = (static_cast<double>(i) + 0.5) / static_cast<double>(t.size());
+      // Inverse normal CDF by Newton steps on erfc (converges in a few steps from 0).
+      double x = 0.0;
+      for (int it = 0; it < 60; ++it) {
+        const double cdf = 0.5 * std::erfc(-x / std::sqrt(2.0));
+        const double pdf = std::exp(-0.5 * x * x) / std::sqrt(2.0 * std::numbers::pi);
+        const double step = (cdf - p) / std::max(pdf, 1e-300);
+        x -= std::clamp(step, -1.0, 1.0);
+        if (std::abs(step) < 1e-13) break;
+      }
+      t[i] = static_cast<float>(x);
+    }
+    return t;
+  }();
+  return table;
+}
+
+/// One 64-bit draw per (seed, frame, pixel).
+std::uint64_t draw(std::uint64_t frame_key, std::uint64_t pixel) {
+  return mix(frame_key ^ (pixel * 0xD1B54A32D192ED03ull));
 }
 
 }  // namespace
@@ -82,6 +102,13 @@ void DepthCamera::render(const geometry::Pose& body_in_world, std::uint64_t fram
   const float fx_inv = static_cast<float>(1.0 / k.fx), fy_inv = static_cast<float>(1.0 / k.fy);
   const float cx = static_cast<float>(k.cx), cy = static_cast<float>(k.cy);
   const float max_range = static_cast<float>(k.max_range), min_range = static_cast<float>(k.min_range);
+  const std::vector<float>& gauss = gauss_table();
+  const std::uint64_t frame_key =
+      mix(noise.seed * 0x9E3779B97F4A7C15ull + mix(frame + 0x632BE59BD9B4E019ull));
+  const float cos2_max_incidence = static_cast<float>(cos_max_incidence_ * cos_max_incidence_);
+  const double dropout_threshold = noise.dropout_probability * 4294967296.0;
+  const auto sigma_k = static_cast<float>(noise.sigma_coefficient);
+  const auto sigma_floor = static_cast<float>(noise.sigma_floor);
   RayPacket16 p;
   for (int v0 = 0; v0 < k.height; v0 += 4) {
     for (int u0 = 0; u0 < k.width; u0 += 4) {
@@ -106,18 +133,17 @@ void DepthCamera::render(const geometry::Pose& body_in_world, std::uint64_t fram
         float z = p.t[i];
         if (z < min_range || z > max_range) continue;
         if (noise.enabled) {
-          const Eigen::Vector3f n(p.nx[i], p.ny[i], p.nz[i]);
-          const Eigen::Vector3f d(p.dx[i], p.dy[i], p.dz[i]);
-          const float denom = n.norm() * d.norm();
-          const double cos_inc = denom > 0.0f ? std::abs(n.dot(d)) / denom : 0.0;
-          if (cos_inc < cos_max_incidence_) continue;
+          // Grazing: cos(incidence) = |n . d| / (|n| |d|), compared squared.
+          const float nd = p.nx[i] * p.dx[i] + p.ny[i] * p.dy[i] + p.nz[i] * p.dz[i];
+          const float nn = p.nx[i] * p.nx[i] + p.ny[i] * p.ny[i] + p.nz[i] * p.nz[i];
+          const float dd = p.dx[i] * p.dx[i] + p.dy[i] * p.dy[i] + p.dz[i] * p.dz[i];
+          if (nd * nd < cos2_max_incidence * nn * dd) continue;
           const std::uint64_t pixel = static_cast<std::uint64_t>(v) * static_cast<std::uint64_t>(k.width) + u;
-          double u1, u2, u3;
-          uniforms(noise.seed, frame, pixel, u1, u2, u3);
-          if (u3 <= noise.dropout_probability) continue;
-          const double sigma = noise.sigma_coefficient * z * z + noise.sigma_floor;
-          const double g = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-          z = static_cast<float>(z + sigma * g);
+          const std::uint64_t r = draw(frame_key, pixel);
+          // Low 32 bits: the dropout draw; top 12 bits: the Gaussian quantile.
+          if (static_cast<double>(r & 0xFFFFFFFFull) < dropout_threshold) continue;
+          const float g = gauss[static_cast<std::size_t>(r >> (64 - kGaussBits))];
+          z += (sigma_k * z * z + sigma_floor) * g;
           if (z < min_range || z > max_range) continue;
         }
         out.depth_m[static_cast<std::size_t>(v) * k.width + u] = z;
