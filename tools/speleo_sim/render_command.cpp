@@ -55,8 +55,7 @@ void add_render_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "render",
       "Render one 16-bit depth PNG. The pose is the camera body (x forward, y left, z up; roll-pitch-yaw in "
-      "radians); the image is in the optical frame (z forward, x right, y down). Use --pose=-1,... for a "
-      "negative first number.");
+      "radians); the image is in the optical frame (z forward, x right, y down).");
   args->world.add_to(*sub);
   args->camera.add_to(*sub);
   sub->add_option("--pose", args->pose, "Camera body pose x,y,z,roll,pitch,yaw (m, rad)")->required();
