@@ -47,5 +47,11 @@ endif()
 
 # The EM inner loops are written for the vectoriser: allow `#pragma omp simd` (no OpenMP runtime).
 if(TARGET speleo_gmm)
-  target_compile_options(speleo_gmm PRIVATE -fopenmp-simd)
+  # -fno-trapping-math: no FP-exception traps are used, and without it GCC will not if-convert the
+  # selects in the E-step loops (results stay IEEE: this is not -ffast-math).
+  target_compile_options(speleo_gmm PRIVATE -fopenmp-simd -fno-trapping-math)
 endif()
+
+# Occupancy: the robot's local log-odds grid rebuilt from GMMs (and the OG baseline's grid). OctoMap is not
+# one of its dependencies; only its comparison test and benchmark link liboctomap.
+speleo_module(occupancy DEPS speleo::gmm speleo::sensors)

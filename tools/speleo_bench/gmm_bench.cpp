@@ -1,7 +1,8 @@
 #include "gmm_bench.hpp"
 
 #include <algorithm>
-#include <chrono>
+#include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <iostream>
 #include <vector>
@@ -9,7 +10,9 @@
 #include <nlohmann/json.hpp>
 
 #include "machine_info.hpp"
+#include "speleo/gmm/compact_codec.hpp"
 #include "speleo/gmm/em_fit.hpp"
+#include "speleo/gmm/wire_size.hpp"
 #include "speleo/gmm/reference_em.hpp"
 #include "speleo/io/atomic_file.hpp"
 #include "speleo/io/cloud_reader.hpp"
@@ -18,10 +21,11 @@
 namespace speleo::bench {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+/// CPU time of this thread in milliseconds: what "one core" means, and robust against other load.
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
 sensors::OrganisedCloud load_frame(const GmmBenchOptions& options) {
@@ -38,13 +42,21 @@ nlohmann::json bench_resolution(const sensors::OrganisedCloud& frame, const GmmB
   nlohmann::json row{{"width", frame.width}, {"height", frame.height}, {"valid_points", points.size()}};
   std::vector<double> times;
   gmm::FitResult fast;
+  gmm::GmmFitter fitter(em);  // one fitter per stream, as on a robot: working memory is reused
   for (int r = 0; r < options.repeats; ++r) {
-    const auto t0 = Clock::now();
-    fast = gmm::fit_gmm(points, em);
-    times.push_back(ms_since(t0));
+    const double t0 = thread_cpu_ms();
+    fast = fitter.fit(points);
+    times.push_back(thread_cpu_ms() - t0);
   }
   std::sort(times.begin(), times.end());
   const double fast_ll = fast.mixture.mean_log_likelihood(points);
+  const gmm::KeyframeGmm kf{fast.mixture, geometry::Pose{}};
+  const std::vector<std::uint8_t> compact = gmm::encode_compact(kf);
+  const gmm::DecodeResult decoded = gmm::decode_compact(compact);
+  const double compact_ll = decoded ? decoded.value->mixture.mean_log_likelihood(points) : std::nan("");
+  row["bytes_paper"] = gmm::encode_paper(kf).size();
+  row["bytes_compact"] = compact.size();
+  row["compact_ll_cost_nats"] = fast_ll - compact_ll;
   row["fast"] = {
       {"median_ms", times[times.size() / 2]}, {"min_ms", times.front()},         {"max_ms", times.back()},
       {"iterations", fast.iterations},        {"points_used", fast.points_used}, {"cells", fast.cells},
@@ -54,9 +66,9 @@ nlohmann::json bench_resolution(const sensors::OrganisedCloud& frame, const GmmB
   if (run_reference) {
     gmm::EmOptions ref_opt = em;
     ref_opt.max_iterations = options.reference_iterations;
-    const auto t0 = Clock::now();
+    const double t0 = thread_cpu_ms();
     const gmm::FitResult ref = gmm::fit_gmm_reference(points, ref_opt);
-    const double ref_ms = ms_since(t0);
+    const double ref_ms = thread_cpu_ms() - t0;
     const double ref_ll = ref.mixture.mean_log_likelihood(points);
     row["reference"] = {{"ms", ref_ms},
                         {"iterations", ref.iterations},
@@ -85,7 +97,8 @@ int run_gmm_bench(const GmmBenchOptions& options) {
       {"components", options.components},
       {"machine", {{"cpu", machine.cpu}, {"cores", machine.cores}, {"compiler", machine.compiler}}},
       {"date", machine.date_utc},
-      {"threads", 1}};
+      {"threads", 1},
+                     {"clock", "CPU time of the fitting thread (CLOCK_THREAD_CPUTIME_ID)"}};
   std::fprintf(stderr, "speleo-bench gmm: K = %d on %s\n", options.components,
                out["input"].get<std::string>().c_str());
   out["results"].push_back(bench_resolution(sensors::decimate(full, 2), options, true));

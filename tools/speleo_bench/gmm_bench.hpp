@@ -11,7 +11,7 @@ struct GmmBenchOptions {
   std::filesystem::path input;  ///< organised cloud (.pcd/.ply) or empty for the synthetic tunnel
   int components = 100;
   int repeats = 15;  ///< fast fits per resolution (median reported)
-  int reference_iterations = 60;
+  int reference_iterations = 100;
   bool skip_full_reference = false;  ///< skip the slow reference at full resolution
   std::filesystem::path output;      ///< JSON results (written atomically); empty = stdout only
 };

@@ -8,6 +8,8 @@
 #include <optional>
 #include <string>
 
+#include "speleo/gmm/em_fit.hpp"
+
 namespace speleo::tools {
 
 /// How a point input is read (shared by fit and score).
@@ -21,8 +23,8 @@ struct InputArgs {
 struct FitArgs {
   InputArgs in;
   int components = 100;
-  int max_iterations = 60;
-  double tolerance = 1e-3;
+  int max_iterations = gmm::EmOptions{}.max_iterations;
+  double tolerance = gmm::EmOptions{}.tolerance;
   double regularisation = 0.0;  ///< 0 = the fitter's default
   std::size_t cells = 0;        ///< 0 = the fitter's default
   std::uint64_t seed = 1;

@@ -25,6 +25,7 @@ void EmOptions::validate() const {
   require(std::isfinite(min_component_points) && min_component_points >= 0.0, "min_component_points",
           "must be >= 0");
   require(max_reseeds >= 0, "max_reseeds", "must be >= 0");
+  require(std::isfinite(reach_sigmas) && reach_sigmas >= 1.0, "reach_sigmas", "must be >= 1");
   require(std::isfinite(overrelaxation_growth) && overrelaxation_growth >= 1.0, "overrelaxation_growth",
           "must be >= 1");
   require(std::isfinite(overrelaxation_max) && overrelaxation_max >= 1.0 && overrelaxation_max < 10.0,

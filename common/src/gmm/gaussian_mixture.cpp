@@ -31,9 +31,11 @@ std::string GaussianMixture::validate(double weight_tolerance) const {
   for (std::size_t i = 0; i < components_.size(); ++i) {
     const Gaussian& g = components_[i];
     const std::string at = "component " + std::to_string(i) + ": ";
-    if (!std::isfinite(g.weight) || !g.mean.allFinite() || !g.cov.allFinite()) return at + "non-finite number";
+    if (!std::isfinite(g.weight) || !g.mean.allFinite() || !g.cov.allFinite())
+      return at + "non-finite number";
     if (g.weight < 0.0f) return at + "negative weight";
-    if ((g.cov - g.cov.transpose()).cwiseAbs().maxCoeff() > 1e-5f * std::max(1.0f, g.cov.cwiseAbs().maxCoeff())) {
+    if ((g.cov - g.cov.transpose()).cwiseAbs().maxCoeff() >
+        1e-5f * std::max(1.0f, g.cov.cwiseAbs().maxCoeff())) {
       return at + "covariance is not symmetric";
     }
     Eigen::LLT<Eigen::Matrix3d> llt(g.cov.cast<double>());
@@ -50,7 +52,8 @@ std::string GaussianMixture::validate(double weight_tolerance) const {
 
 GaussianEvaluator::GaussianEvaluator(const Gaussian& g) : mean(g.mean.cast<double>()) {
   Eigen::LLT<Eigen::Matrix3d> llt(g.cov.cast<double>());
-  if (llt.info() != Eigen::Success) throw std::invalid_argument("gaussian: covariance is not positive definite");
+  if (llt.info() != Eigen::Success)
+    throw std::invalid_argument("gaussian: covariance is not positive definite");
   const Eigen::Matrix3d l = llt.matrixL();
   inv_chol = l.triangularView<Eigen::Lower>().solve(Eigen::Matrix3d::Identity());
   const double log_det_l = std::log(l(0, 0)) + std::log(l(1, 1)) + std::log(l(2, 2));
@@ -89,7 +92,8 @@ std::vector<Eigen::Vector3f> GaussianMixture::sample(std::size_t count, std::mt1
   for (const Gaussian& g : components_) {
     weights.push_back(g.weight);
     Eigen::LLT<Eigen::Matrix3d> llt(g.cov.cast<double>());
-    if (llt.info() != Eigen::Success) throw std::invalid_argument("sample: covariance is not positive definite");
+    if (llt.info() != Eigen::Success)
+      throw std::invalid_argument("sample: covariance is not positive definite");
     factors.push_back(llt.matrixL());
   }
   std::discrete_distribution<std::size_t> pick(weights.begin(), weights.end());
@@ -135,7 +139,8 @@ GaussianMixture merge(const std::vector<GaussianMixture>& mixtures) {
       components.push_back(g);
     }
   }
-  if (total > std::numeric_limits<std::uint32_t>::max()) throw std::overflow_error("merge: support size overflows uint32");
+  if (total > std::numeric_limits<std::uint32_t>::max())
+    throw std::overflow_error("merge: support size overflows uint32");
   GaussianMixture out(std::move(components), static_cast<std::uint32_t>(total));
   return out;
 }

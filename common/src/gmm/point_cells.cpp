@@ -47,11 +47,13 @@ class VoxelTable {
     keys_.assign(cap, kEmpty);
     slots_.resize(cap);
     mask_ = cap - 1;
-    shift_ = 64 - std::countr_zero(cap);
   }
   /// Index of the key's cell, creating it as @p next when new (returns whether it was created).
   std::uint32_t find_or_insert(std::uint64_t key, std::uint32_t next, bool& created) {
-    std::size_t h = static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_);
+    // Spatial hash that keeps x-neighbours in neighbouring slots: depth images are scanned row by row,
+    // so consecutive points mostly step along x, and their probes stay in cache.
+    const std::uint64_t ix = key & 0x1FFFFF, iy = (key >> 21) & 0x1FFFFF, iz = key >> 42;
+    std::size_t h = static_cast<std::size_t>(ix + iy * 0x9E3779B1ull + iz * 0x85EBCA77C2B2AE63ull) & mask_;
     while (true) {
       if (keys_[h] == key) {
         created = false;
@@ -72,7 +74,6 @@ class VoxelTable {
   std::vector<std::uint64_t> keys_;
   std::vector<std::uint32_t> slots_;
   std::size_t mask_ = 0;
-  int shift_ = 64;
 };
 
 /// Re-bins cells at a voxel size into @p out, combining sums exactly.
@@ -119,11 +120,40 @@ double PointCells::total_points() const {
   return std::accumulate(n.begin(), n.end(), 0.0);
 }
 
+constexpr double kMinVoxel = 0.002;  ///< metres: below this a voxel holds one depth sample anyway
+
 struct CellAggregator::Storage {
   VoxelTable table;
   std::vector<CellSums> cells, spare;
   PointCells out;
+  double start_size = 0.03;  ///< first-pass voxel size, adapted from frame to frame
 };
+
+namespace {
+
+/// One pass from the points into cells of @p size. Consecutive points of a depth image usually share a
+/// voxel, so the last key is checked before the hash table.
+void bin_points(const sensors::PointCloud& points, const Eigen::Vector3d& origin, double size,
+                CellAggregator::Storage& st) {
+  st.cells.clear();
+  st.table.reset(points.size());
+  const double inv = 1.0 / size;
+  std::uint64_t last_key = ~0ull;
+  std::uint32_t last_idx = 0;
+  for (const auto& pf : points) {
+    const Eigen::Vector3d p = pf.cast<double>() - origin;
+    const std::uint64_t key = voxel_key(p, inv);
+    if (key != last_key) {
+      bool created = false;
+      last_idx = st.table.find_or_insert(key, static_cast<std::uint32_t>(st.cells.size()), created);
+      if (created) st.cells.emplace_back();
+      last_key = key;
+    }
+    st.cells[last_idx].add_point(p.x(), p.y(), p.z());
+  }
+}
+
+}  // namespace
 
 CellAggregator::CellAggregator() : storage_(std::make_unique<Storage>()) {}
 CellAggregator::~CellAggregator() = default;
@@ -146,18 +176,16 @@ const PointCells& CellAggregator::aggregate(const sensors::PointCloud& points, s
     to_soa(st.cells, origin, 0.0, st.out);
     return st.out;
   }
-  // First pass straight from the points at a fine voxel; then coarsen the cells (cells on a surface
-  // scale as 1 / size^2) until near the target.
-  double size = 0.02;
-  st.table.reset(points.size());
-  const double inv = 1.0 / size;
-  for (const auto& pf : points) {
-    const Eigen::Vector3d p = pf.cast<double>() - origin;
-    bool created = false;
-    const std::uint32_t idx =
-        st.table.find_or_insert(voxel_key(p, inv), static_cast<std::uint32_t>(st.cells.size()), created);
-    if (created) st.cells.emplace_back();
-    st.cells[idx].add_point(p.x(), p.y(), p.z());
+  // First pass straight from the points, at the voxel size that suited the previous frame (frames of a
+  // stream are alike); then coarsen the cells (cells on a surface scale as 1 / size^2) until near the
+  // target, or start again finer when the first guess was already too coarse.
+  double size = st.start_size;
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    bin_points(points, origin, size, st);
+    if (st.cells.size() * 3 >= target_cells * 2 || size <= kMinVoxel) break;
+    size = std::max(
+        kMinVoxel,
+        size * 0.8 * std::sqrt(static_cast<double>(st.cells.size()) / static_cast<double>(target_cells)));
   }
   for (int pass = 0; pass < 8 && st.cells.size() > target_cells * 3 / 2; ++pass) {
     size *= std::clamp(std::sqrt(static_cast<double>(st.cells.size()) / static_cast<double>(target_cells)),
@@ -165,6 +193,8 @@ const PointCells& CellAggregator::aggregate(const sensors::PointCloud& points, s
     rebin(st.cells, size, st.table, st.spare);
     st.cells.swap(st.spare);
   }
+  // Next frame starts a little finer than this one ended, so that it normally only coarsens.
+  st.start_size = std::max(kMinVoxel, size * 0.7);
   to_soa(st.cells, origin, size, st.out);
   return st.out;
 }

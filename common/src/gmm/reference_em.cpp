@@ -55,6 +55,7 @@ FitResult fit_gmm_reference(const sensors::PointCloud& points, const EmOptions& 
   const double total = static_cast<double>(pts.size());
   double previous = -std::numeric_limits<double>::infinity();
   std::vector<double> log_terms;
+  int small_steps = 0;
   for (int it = 0; it < options.max_iterations; ++it) {
     std::vector<GaussianEvaluator> evals;
     for (const auto& g : comps) evals.emplace_back(g);
@@ -84,7 +85,9 @@ FitResult fit_gmm_reference(const sensors::PointCloud& points, const EmOptions& 
       }
     }
     comps = std::move(next);
-    if (ll - previous < options.tolerance) {
+    // The same rule as the fast fitter: two consecutive small gains.
+    small_steps = ll - previous < options.tolerance ? small_steps + 1 : 0;
+    if (small_steps >= 2) {
       result.converged = true;
       break;
     }

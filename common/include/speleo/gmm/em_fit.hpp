@@ -4,7 +4,9 @@
 ///
 /// fit_gmm() is the fast fitter used on robots: it bins the points into voxel cells (sufficient
 /// statistics, see detail/point_cells.hpp), seeds with greedy k-means++ and a few Lloyd iterations on
-/// the cells, and runs EM in single precision over the cells with truncated responsibilities (a point only
+/// the cells (detail/em_seeding.hpp), and runs over-relaxed EM in single precision over the cells, each
+/// cell evaluated only against the components within reach of it (detail/em_estep.hpp), with truncated
+/// responsibilities (a point only
 /// updates components whose weighted density is within `truncation_nats` of its best component; the rest
 /// would receive less than e^-truncation_nats of it). reference_em.hpp holds the straightforward
 /// double-precision EM it is measured against.
@@ -19,17 +21,24 @@
 namespace speleo::gmm {
 
 struct EmOptions {
-  int components = 100;                     ///< K
-  int max_iterations = 60;                  ///< EM iteration cap
-  double tolerance = 1e-3;                  ///< stop when the mean log-likelihood gains less (nats/point)
+  int components = 100;  ///< K
+  /// EM iteration cap: the fast fitter's per-frame budget (25 keeps a 320x240 frame near 15 ms; see
+  /// docs/benchmarks.md). The reference fitter is usually run with a higher cap.
+  int max_iterations = 25;
+  /// Converged when two consecutive iterations each gain less than this (nats/point).
+  double tolerance = 1e-3;
   double covariance_regularisation = 1e-5;  ///< added to each covariance's diagonal (m^2; 1e-5 = 3.2 mm)
   /// The fast fitter bins points into voxels whose size it picks to give about this many cells,
   /// and runs EM on the cells' sufficient statistics (count, mean, covariance): every point counts.
   /// 0 = one cell per point (exact EM on all points, slow).
   std::size_t target_cells = 10000;
-  int kmeans_iterations = 4;      ///< Lloyd iterations after k-means++ seeding
-  int seeding_trials = 3;         ///< greedy k-means++ candidates per centre (1 = plain)
-  double truncation_nats = 12.0;  ///< responsibility truncation (see file comment)
+  int kmeans_iterations = 4;         ///< Lloyd iterations after k-means++ seeding
+  int seeding_trials = 3;            ///< greedy k-means++ candidates per centre (1 = plain)
+  std::size_t seeding_cells = 2048;  ///< k-means++ and Lloyd run on a random sample of this many cells
+  double truncation_nats = 12.0;     ///< responsibility truncation (see file comment)
+  /// A cell is only evaluated against components whose mean +- reach_sigmas * sigma box (per axis)
+  /// overlaps the bounding box of the cells sharing its best component (see detail/em_estep.hpp).
+  double reach_sigmas = 3.0;
   /// A component whose effective point count falls below this is collapsed: it is re-seeded at the
   /// worst-explained point (up to max_reseeds times per fit), then dropped if it collapses again.
   double min_component_points = 3.0;
@@ -54,6 +63,7 @@ struct FitResult {
   double fit_log_likelihood = 0.0;  ///< mean log-likelihood on the points used, at the last E-step
   int reseeded = 0;                 ///< collapsed components re-seeded
   int dropped = 0;                  ///< components dropped (K returned = components - dropped)
+  std::size_t pairs_evaluated = 0;  ///< cell-component pairs the E-steps evaluated, all iterations
 };
 
 /// @brief The fast fitter (see the file comment), keeping its working memory between frames.

@@ -40,8 +40,10 @@ class CellAggregator {
   /// See aggregate_points(); the result stays valid until the next call.
   [[nodiscard]] const PointCells& aggregate(const sensors::PointCloud& points, std::size_t target_cells);
 
+ public:
+  struct Storage;  ///< (opaque)
+
  private:
-  struct Storage;
   std::unique_ptr<Storage> storage_;
 };
 
