@@ -45,5 +45,12 @@ if(TARGET test_unit_sim AND TARGET speleo-sim)
   add_dependencies(test_unit_sim speleo-sim)
 endif()
 
+# The occupancy suite compares against octomap::OcTree, so it alone links liboctomap.
+find_package(octomap REQUIRED)
+speleo_test_suite(unit/occupancy LIBS speleo::occupancy ${OCTOMAP_LIBRARIES})
+if(TARGET test_unit_occupancy)
+  target_include_directories(test_unit_occupancy SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+endif()
+
 # Integration suite: real processes over DDS (needs idl/, qos/, robot_agent/).
 add_subdirectory(integration)

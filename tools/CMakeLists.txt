@@ -15,3 +15,11 @@ if(sim_cli_srcs)
   add_executable(speleo-sim ${sim_cli_srcs})
   target_link_libraries(speleo-sim PRIVATE speleo::sim speleo::io CLI11::CLI11 speleo_warnings)
 endif()
+
+# speleo-occupancy-bench: insert_points vs octomap::OcTree::insertPointCloud on the same rays.
+find_package(octomap REQUIRED)
+add_executable(speleo-occupancy-bench occupancy_bench/main.cpp)
+target_link_libraries(speleo-occupancy-bench PRIVATE speleo::occupancy speleo::gmm speleo::sensors
+                                                     ${OCTOMAP_LIBRARIES} nlohmann_json::nlohmann_json CLI11::CLI11
+                                                     speleo_warnings)
+target_include_directories(speleo-occupancy-bench SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
