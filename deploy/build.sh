@@ -6,4 +6,8 @@ build=${SPELEO_BUILD_DIR:-$root/build}
 "$root/deploy/install-deps.sh"
 jobs=${SPELEO_JOBS:-$(nproc)}
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release ${SPELEO_CMAKE_ARGS:-} >/dev/null
-cmake --build "$build" -j "$jobs" "$@"
+if (($#)); then
+  cmake --build "$build" -j "$jobs" --target "$@"
+else
+  cmake --build "$build" -j "$jobs"
+fi

@@ -1,11 +1,27 @@
 #!/usr/bin/env bash
-# The main job. Installs what is missing, builds, then runs on data the project generates itself:
-# for now, a GMM fitted to a synthetic depth frame of a rough tunnel (later: the multi-robot mission).
+# The main job. Installs what is missing, builds, then runs on a world the project generates itself:
+# a seeded procedural cave is rendered by the simulated depth camera, the frame becomes a K = 100 GMM,
+# and the GMM is encoded for the link. (Later issues grow this into the multi-robot mission.)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=${SPELEO_BUILD_DIR:-$root/build}
 out=${SPELEO_OUTPUT:-$root/out}
-"$root/deploy/build.sh" speleo-gmm
+world=${SPELEO_WORLD:-procedural:seed=7}
+"$root/deploy/build.sh" speleo-sim speleo-gmm
 mkdir -p "$out"
-"$build/tools/speleo-gmm" demo --output "$out/demo_map.json" --report "$out/demo_report.json"
-echo "main job: map in $out/demo_map.json, report in $out/demo_report.json"
+sim="$build/tools/speleo-sim"
+gmm="$build/tools/speleo-gmm"
+
+echo "== world: $world"
+"$sim" info --world "$world" --json >"$out/world.json"
+"$sim" map --world "$world" --output "$out/cave_top.png"
+echo "== depth frame: 320x240 from 2 m into the cave, looking down the tunnel"
+"$sim" render --world "$world" --pose 2,0,0,0,0,0 --size 320x240 --noise on \
+  --depth-scale 5000 --output "$out/frame_depth.png"
+echo "== GMM of the frame"
+"$gmm" fit "$out/frame_depth.png" --camera 262.5,262.5,159.75,119.75 --depth-scale 5000 --components 100 \
+  --output "$out/frame_map.json" --report "$out/frame_report.json"
+"$gmm" encode "$out/frame_map.json" --output "$out/frame_map.sgmm"
+"$gmm" sample "$out/frame_map.json" --count 20000 --output "$out/frame_resampled.ply"
+echo "== outputs in $out: world.json, cave_top.png, frame_depth.png, frame_map.json, frame_report.json," \
+  "frame_map.sgmm, frame_resampled.ply"
