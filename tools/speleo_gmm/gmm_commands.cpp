@@ -1,12 +1,22 @@
 #include "gmm_commands.hpp"
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -47,19 +57,33 @@ sensors::CameraIntrinsics parse_camera(const std::string& text) {
     throw std::invalid_argument("--camera: expected 4 numbers fx,fy,cx,cy, got " + std::to_string(v.size()));
   sensors::CameraIntrinsics k;
   k.fx = v[0], k.fy = v[1], k.cx = v[2], k.cy = v[3];
-  k.min_range = 0.0;
+  // Depth 0 is "no return", never a point at the sensor: the smallest positive depth is the minimum.
+  k.min_range = std::numeric_limits<double>::min();
   k.max_range = std::numeric_limits<double>::max();
   return k;
+}
+
+/// The reader matches extensions case-insensitively; so must the check for a depth PNG.
+bool is_png(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext == ".png";
 }
 
 sensors::PointCloud load_points(const InputArgs& in) {
   io::CloudReadOptions options;
   options.depth_scale = in.depth_scale;
   options.max_range = in.max_range;
-  if (in.input.extension() == ".png") {
+  if (is_png(in.input)) {
     if (!in.camera)
       throw io::ReadError(in.input, "a depth PNG needs camera intrinsics (--camera fx,fy,cx,cy)");
-    sensors::CameraIntrinsics k = parse_camera(*in.camera);
+    sensors::CameraIntrinsics k;
+    try {
+      k = parse_camera(*in.camera);
+    } catch (const std::invalid_argument& e) {
+      throw io::ReadError(in.input, e.what());
+    }
     const sensors::DepthImage depth = io::read_depth_png(in.input, in.depth_scale);  // for its size
     k.width = depth.width, k.height = depth.height;
     options.camera = k;
@@ -89,13 +113,73 @@ nlohmann::json fit_report(const gmm::FitResult& fit, const gmm::KeyframeGmm& kf,
           {"bytes_compact", gmm::encode_compact(kf).size()}};
 }
 
-/// Writes the map and report only once both are complete, each atomically.
+[[noreturn]] void fail_writing(const std::filesystem::path& path, const char* step, int err) {
+  throw std::runtime_error(path.string() + ": " + step + " failed: " + std::strerror(err));
+}
+
+/// A complete, fsynced copy of @p bytes in a temporary file beside @p path (which it does not touch);
+/// returns the temporary file's name. Errors name @p path.
+std::string stage_file(const std::filesystem::path& path, std::string_view bytes) {
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : std::filesystem::path(".");
+  std::string name = ".";
+  name += path.filename().string();
+  name += ".tmp-XXXXXX";
+  std::string tmp = (dir / name).string();
+  const int fd = mkstemp(tmp.data());
+  if (fd < 0) fail_writing(path, "creating a temporary file", errno);
+  auto abandon = [&](const char* step) {
+    const int err = errno;
+    close(fd);
+    unlink(tmp.c_str());
+    fail_writing(path, step, err);
+  };
+  for (std::size_t written = 0; written < bytes.size();) {
+    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) abandon("writing");
+    written += static_cast<std::size_t>(n);
+  }
+  if (fchmod(fd, 0644) != 0) abandon("setting permissions");
+  if (fsync(fd) != 0) abandon("fsync");
+  if (close(fd) != 0) {
+    const int err = errno;
+    unlink(tmp.c_str());
+    fail_writing(path, "closing", err);
+  }
+  return tmp;
+}
+
+/// Writes the map and the report both or neither: each is first written completely to a temporary file
+/// beside its destination, and only when both are on disk are they renamed into place. A failure before
+/// that (a missing folder, a full disk) leaves every existing file as it was and no new one behind.
 void write_outputs(const std::filesystem::path& map_path, const gmm::KeyframeGmm& kf,
                    const std::filesystem::path& report_path, const nlohmann::json& report) {
   const std::string map_text = io::to_map_json(kf);
   const std::string report_text = report.dump(2) + "\n";
-  if (!map_path.empty()) io::write_file_atomic(map_path, map_text);
-  if (!report_path.empty()) io::write_file_atomic(report_path, report_text);
+  std::vector<std::pair<std::string, std::filesystem::path>> staged;  // temporary file, destination
+  try {
+    if (!map_path.empty()) staged.emplace_back(stage_file(map_path, map_text), map_path);
+    if (!report_path.empty()) staged.emplace_back(stage_file(report_path, report_text), report_path);
+  } catch (...) {
+    for (const auto& [tmp, dest] : staged) unlink(tmp.c_str());
+    throw;
+  }
+  for (std::size_t i = 0; i < staged.size(); ++i) {
+    if (std::rename(staged[i].first.c_str(), staged[i].second.c_str()) != 0) {
+      const int err = errno;
+      for (std::size_t j = i; j < staged.size(); ++j) unlink(staged[j].first.c_str());
+      fail_writing(staged[i].second, "renaming into place", err);
+    }
+  }
+  for (const auto& [tmp, dest] : staged) {  // make the renames durable
+    const std::filesystem::path dir =
+        dest.has_parent_path() ? dest.parent_path() : std::filesystem::path(".");
+    const int dfd = open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+    if (dfd >= 0) {
+      fsync(dfd);
+      close(dfd);
+    }
+  }
 }
 
 void print_summary(const nlohmann::json& r, const std::string& source) {
