@@ -55,3 +55,15 @@ endif()
 # Occupancy: the robot's local log-odds grid rebuilt from GMMs (and the OG baseline's grid). OctoMap is not
 # one of its dependencies; only its comparison test and benchmark link liboctomap.
 speleo_module(occupancy DEPS speleo::gmm speleo::sensors)
+
+# Baselines of the paper's evaluation (§3.1): the occupancy-grid change-set codec, the OctoMap model and its
+# .ot stream, fidelity scores. liboctomap is linked privately; its headers stay out of the public ones.
+find_package(octomap REQUIRED)
+speleo_module(baselines DEPS speleo::occupancy speleo::gmm)
+if(TARGET speleo_baselines)
+  get_target_property(baselines_type speleo_baselines TYPE)
+  if(baselines_type STREQUAL "STATIC_LIBRARY")
+    target_include_directories(speleo_baselines SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+    target_link_libraries(speleo_baselines PRIVATE ${OCTOMAP_LIBRARIES} PNG::PNG)
+  endif()
+endif()

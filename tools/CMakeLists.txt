@@ -7,8 +7,8 @@ target_link_libraries(speleo-gmm PRIVATE speleo::io speleo::io_pcl speleo::gmm C
 
 file(GLOB bench_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_bench/*.cpp")
 add_executable(speleo-bench ${bench_srcs})
-target_link_libraries(speleo-bench PRIVATE speleo::io speleo::io_pcl speleo::gmm speleo::sensors CLI11::CLI11
-                                           speleo_warnings)
+target_link_libraries(speleo-bench PRIVATE speleo::io speleo::io_pcl speleo::gmm speleo::sensors speleo::baselines
+                                           CLI11::CLI11 speleo_warnings)
 
 file(GLOB sim_cli_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_sim/*.cpp")
 if(sim_cli_srcs)

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "evaluate_bench.hpp"
 #include "gmm_bench.hpp"
 
 int main(int argc, char** argv) {
@@ -18,9 +19,22 @@ int main(int argc, char** argv) {
   gmm_cmd->add_option("--reference-iterations", gmm.reference_iterations, "reference EM iteration cap");
   gmm_cmd->add_flag("--skip-full-reference", gmm.skip_full_reference, "no reference run at full resolution");
   gmm_cmd->add_option("--output", gmm.output, "write the JSON results here");
+  speleo::bench::EvaluateOptions evaluate;
+  auto* evaluate_cmd =
+      app.add_subcommand("evaluate", "the paper's memory table: GMM vs OG and OctoMap, with fidelity");
+  evaluate_cmd->add_option("--scan", evaluate.scan, "one .pcd/.ply cloud in the sensor frame")->required();
+  evaluate_cmd->add_option("--components", evaluate.components, "K of the memory table")
+      ->check(CLI::Range(1, 4096));
+  evaluate_cmd->add_option("--seed", evaluate.seed, "EM seeding and GMM sampling");
+  evaluate_cmd->add_option("--sweep", evaluate.sweep, "K values of the fidelity-vs-bytes curves")
+      ->check(CLI::Range(1, 4096))
+      ->expected(0, -1);
+  evaluate_cmd->add_option("--output", evaluate.output, "results folder")->required();
+  evaluate_cmd->add_flag("--quiet", evaluate.quiet, "no progress bar");
   CLI11_PARSE(app, argc, argv);
   try {
     if (gmm_cmd->parsed()) return speleo::bench::run_gmm_bench(gmm);
+    if (evaluate_cmd->parsed()) return speleo::bench::run_evaluate(evaluate);
   } catch (const std::exception& e) {
     std::cerr << "speleo-bench: " << e.what() << "\n";
     return 1;
