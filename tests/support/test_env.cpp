@@ -79,14 +79,16 @@ CommandResult run_command(const std::vector<std::string>& argv, int timeout_s) {
   int status = 0;
   bool exited = false;
   char buf[4096];
-  while (true) {
+  while (!exited) {
     const ssize_t n = read(pipe_fds[0], buf, sizeof buf);
     if (n > 0) {
       result.output.append(buf, static_cast<std::size_t>(n));
       continue;
     }
-    if (!exited && waitpid(pid, &status, WNOHANG) == pid) exited = true;
-    if (exited && n <= 0) break;
+    if (waitpid(pid, &status, WNOHANG) == pid) {
+      exited = true;
+      break;
+    }
     if (std::chrono::steady_clock::now() > deadline) {
       kill(pid, SIGKILL);
       waitpid(pid, &status, 0);
@@ -97,6 +99,10 @@ CommandResult run_command(const std::vector<std::string>& argv, int timeout_s) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+  // The child has exited: everything it wrote is in the pipe now. Drain it (a grandchild that still
+  // holds the pipe open must not keep us here, hence non-blocking reads until empty).
+  for (ssize_t n; (n = read(pipe_fds[0], buf, sizeof buf)) > 0;)
+    result.output.append(buf, static_cast<std::size_t>(n));
   close(pipe_fds[0]);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return result;

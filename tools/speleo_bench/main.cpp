@@ -15,7 +15,10 @@ int main(int argc, char** argv) {
       app.add_subcommand("gmm", "fast EM vs the reference EM on a 640x480 frame and its 320x240 decimation");
   gmm_cmd->add_option("--input", gmm.input, "organised .pcd/.ply frame (default: the synthetic tunnel)");
   gmm_cmd->add_option("--components", gmm.components, "K")->check(CLI::Range(1, 65535));
-  gmm_cmd->add_option("--repeats", gmm.repeats, "fast fits per resolution")->check(CLI::Range(1, 10000));
+  gmm_cmd->add_option("--repeats", gmm.repeats, "fast fits per seed")->check(CLI::Range(1, 10000));
+  gmm_cmd->add_option("--seeds", gmm.seeds, "seeds 1..N for the fast fitter")->check(CLI::Range(1, 100));
+  gmm_cmd->add_option("--budget-iterations", gmm.budget_iterations, "iteration cap of the time-boxed run")
+      ->check(CLI::Range(1, 1000));
   gmm_cmd->add_option("--reference-iterations", gmm.reference_iterations, "reference EM iteration cap");
   gmm_cmd->add_flag("--skip-full-reference", gmm.skip_full_reference, "no reference run at full resolution");
   gmm_cmd->add_option("--output", gmm.output, "write the JSON results here");

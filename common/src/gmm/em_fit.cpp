@@ -153,6 +153,9 @@ FitResult GmmFitter::fit(const sensors::PointCloud& points) {
                                           options.covariance_regularisation));
         ++result.reseeded;
         reseeded_now = true;  // one per iteration: the worst cell is only one place
+      } else if (result.reseeded < options.max_reseeds) {
+        next.push_back(comps[k]);  // another collapse this iteration: keep it, re-seed it next time
+        reseeded_now = true;
       } else {
         dropped_now = true;  // indices shift: cells keep stale groups for one iteration, then regroup
       }

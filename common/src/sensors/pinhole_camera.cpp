@@ -67,7 +67,7 @@ PointCloud PinholeCamera::to_points(const DepthImage& image) const {
   for (int v = 0; v < image.height; ++v) {
     for (int u = 0; u < image.width; ++u) {
       const float z = image.at(u, v);
-      if (std::isfinite(z) && in_range(z)) out.push_back(back_project(u, v, z));
+      if (std::isfinite(z) && z > 0.0f && in_range(z)) out.push_back(back_project(u, v, z));
     }
   }
   return out;
@@ -84,8 +84,8 @@ OrganisedCloud PinholeCamera::to_organised_cloud(const DepthImage& image) const 
     for (int u = 0; u < image.width; ++u) {
       const float z = image.at(u, v);
       const std::size_t i = static_cast<std::size_t>(v) * image.width + u;
-      out.points[i] =
-          (std::isfinite(z) && in_range(z)) ? back_project(u, v, z) : Eigen::Vector3f(nan, nan, nan);
+      out.points[i] = (std::isfinite(z) && z > 0.0f && in_range(z)) ? back_project(u, v, z)
+                                                                    : Eigen::Vector3f(nan, nan, nan);
     }
   }
   return out;

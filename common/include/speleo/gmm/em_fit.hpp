@@ -22,9 +22,9 @@ namespace speleo::gmm {
 
 struct EmOptions {
   int components = 100;  ///< K
-  /// EM iteration cap: the fast fitter's per-frame budget (25 keeps a 320x240 frame near 15 ms; see
-  /// docs/benchmarks.md). The reference fitter is usually run with a higher cap.
-  int max_iterations = 25;
+  /// EM iteration cap. Fits usually converge in 30-45 iterations; a time-boxed robot can cap it
+  /// lower (25 keeps a 320x240 frame near 15-20 ms at some cost in likelihood; docs/benchmarks.md).
+  int max_iterations = 60;
   /// Converged when two consecutive iterations each gain less than this (nats/point).
   double tolerance = 1e-3;
   double covariance_regularisation = 1e-5;  ///< added to each covariance's diagonal (m^2; 1e-5 = 3.2 mm)
