@@ -54,3 +54,9 @@ endif()
 
 # Integration suite: real processes over DDS (needs idl/, qos/, robot_agent/).
 add_subdirectory(integration)
+
+# Baselines of the paper's evaluation (OG, OctoMap, fidelity) and `speleo-bench evaluate` as a subprocess.
+speleo_test_suite(unit/baselines LIBS speleo::baselines speleo::io nlohmann_json::nlohmann_json)
+if(TARGET test_unit_baselines)
+  add_dependencies(test_unit_baselines speleo-bench)
+endif()
