@@ -1,0 +1,17 @@
+# deploy/mission/: the one-machine launcher (speleo-mission). It reads the mission file, writes each robot's
+# config and starts the service processes; it links no service (robot_agent talks to it through files:
+# robot.yaml in, status.json / stats.json out).
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+file(GLOB mission_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
+add_library(speleo_mission STATIC ${mission_srcs})
+target_include_directories(speleo_mission PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
+target_link_libraries(speleo_mission PUBLIC speleo::geometry speleo::io
+                                     PRIVATE yaml-cpp nlohmann_json::nlohmann_json speleo_warnings)
+add_library(speleo::mission ALIAS speleo_mission)
+
+add_executable(speleo-mission main.cpp)
+target_link_libraries(speleo-mission PRIVATE speleo::mission CLI11::CLI11 speleo_warnings)
+# The robot executable is found by its build path unless --robot-bin says otherwise.
+target_compile_definitions(speleo-mission PRIVATE SPELEO_ROBOT_EXECUTABLE="$<TARGET_FILE:speleo-robot>")
+add_dependencies(speleo-mission speleo-robot)

@@ -1,0 +1,93 @@
+#pragma once
+/// @file mission_options.hpp
+/// @brief A mission file: the single description of a run (robots, their start transforms and inputs,
+/// link budgets, lambda, K, grid, DDS domain and transport), loaded and validated field by field, and the
+/// per-robot config files (speleo/robot_agent/robot_options.hpp) the launcher derives from it.
+///
+/// ```yaml
+/// mission: two-robot-cave
+/// duration_s: 60               # upper bound of the run (speleo-mission --duration overrides)
+/// stop_when_settled: true      # stop early once every robot is settled (input done, peers applied)
+/// stop_timeout_s: 10           # SIGTERM -> wait this long -> SIGKILL
+/// world: procedural:seed=7     # default world of flight inputs (relative paths: from this file's folder)
+/// skip_missing: false          # SDF worlds: load the rest when a model is missing
+/// dds: {domain_id: 40, transport: udp}          # udp (loopback) or shm
+/// link_budget: {bytes_per_period: 3125, period_ms: 100}   # each robot's map traffic; omit for none
+/// gmm: {components: 100, max_iterations: 25}    # K
+/// keyframes: {lambda: 0.6}
+/// grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10, record_own_only: false}
+/// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10, noise: true}
+/// robots:
+///   - id: 1
+///     start_transform: [x, y, z, roll, pitch, yaw]   # the robot's map frame in the mission frame
+///     start_delay_s: 0                              # start this robot later (a late joiner)
+///     link_budget: none                             # optional override (none or a budget)
+///     input:                                        # flight (waypoints in the mission frame) or tum
+///       {kind: flight, rate_hz: 10, camera_pitch: 0, waypoints: [[x, y, z], [x, y, z, yaw]]}
+/// ```
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace speleo::mission {
+
+/// @brief Map-traffic budget of one robot (Fast DDS flow controller): bytes per period.
+struct LinkBudgetOptions {
+  std::uint32_t bytes_per_period = 3125;
+  std::uint64_t period_ms = 100;
+};
+
+/// @brief One robot of the mission.
+struct MissionRobot {
+  std::uint32_t id = 0;
+  std::array<double, 6> start_transform = {0, 0, 0, 0, 0, 0};  ///< x y z roll pitch yaw, mission frame
+  double start_delay_s = 0.0;
+  std::optional<LinkBudgetOptions> link_budget;
+  std::string input_kind = "flight";  ///< flight | tum
+  // flight
+  std::string world;  ///< resolved (absolute path or procedural spec)
+  bool skip_missing = false;
+  double rate_hz = 10.0;
+  double camera_pitch = 0.0;
+  std::vector<std::vector<double>> waypoints;  ///< each [x, y, z] or [x, y, z, yaw]
+  // tum
+  std::filesystem::path tum_folder;
+};
+
+/// @brief The mission.
+struct MissionOptions {
+  std::filesystem::path file;
+  std::string name = "mission";
+  double duration_s = 60.0;
+  bool stop_when_settled = true;
+  double stop_timeout_s = 10.0;
+  std::uint32_t domain_id = 0;
+  std::string transport = "udp";
+  int components = 100;
+  int max_iterations = 25;
+  double lambda = 0.6;
+  std::array<double, 3> grid_size_m = {40.0, 40.0, 12.0};
+  double grid_resolution = 0.2;
+  double grid_max_range = 10.0;
+  bool record_own_only = false;
+  int camera_width = 320;
+  int camera_height = 240;
+  double camera_min_range = 0.1;
+  double camera_max_range = 10.0;
+  bool camera_noise = true;
+  std::vector<MissionRobot> robots;
+};
+
+/// @brief Loads and validates @p path. @throws io::ReadError naming the file and the field
+/// ("robots[1].start_transform: expected a list of 6 numbers").
+[[nodiscard]] MissionOptions load_mission(const std::filesystem::path& path);
+
+/// @brief The robot config YAML (robot_agent's format) for robot @p index of @p mission: its own start
+/// transform, every other robot as a peer, the shared settings.
+[[nodiscard]] std::string robot_config_yaml(const MissionOptions& mission, std::size_t index);
+
+}  // namespace speleo::mission

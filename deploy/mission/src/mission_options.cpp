@@ -1,0 +1,216 @@
+/// @file mission_options.cpp
+/// @brief Mission YAML -> MissionOptions, field by field; MissionOptions -> per-robot config YAML.
+
+#include "speleo/mission/mission_options.hpp"
+
+#include <cmath>
+#include <set>
+
+#include "yaml_fields.hpp"
+
+namespace speleo::mission {
+namespace {
+
+using detail::Fields;
+
+[[nodiscard]] bool is_procedural(const std::string& spec) {
+  return spec == "procedural" || spec.rfind("procedural:", 0) == 0;
+}
+
+[[nodiscard]] std::string resolve(const std::filesystem::path& base, const std::string& p) {
+  const std::filesystem::path path(p);
+  return (path.is_absolute() ? path : (base / path).lexically_normal()).string();
+}
+
+[[nodiscard]] std::optional<LinkBudgetOptions> read_budget(const Fields& parent, const std::string& key,
+                                                           std::optional<LinkBudgetOptions> fallback) {
+  if (!parent.has(key)) return fallback;
+  const YAML::Node n = parent.raw(key);
+  if (n.IsNull() || (n.IsScalar() && n.as<std::string>() == "none")) return std::nullopt;
+  const Fields b = parent.child(key);
+  b.only({"bytes_per_period", "period_ms"});
+  LinkBudgetOptions o;
+  o.bytes_per_period = static_cast<std::uint32_t>(b.integer("bytes_per_period", 0, 64, 1 << 30, true));
+  o.period_ms = static_cast<std::uint64_t>(b.integer("period_ms", 0, 1, 60000, true));
+  return o;
+}
+
+void read_input(const Fields& in, const MissionOptions& m, const std::string& world, bool skip_missing,
+                MissionRobot& r) {
+  r.input_kind = in.text("kind", "", true);
+  const std::filesystem::path base = std::filesystem::absolute(m.file).parent_path();
+  if (r.input_kind == "flight") {
+    in.only({"kind", "world", "skip_missing", "rate_hz", "camera_pitch", "waypoints"});
+    r.world = in.text("world", world);
+    if (r.world.empty()) in.fail("world", "missing (and no mission-level world)");
+    if (!is_procedural(r.world)) r.world = resolve(base, r.world);
+    r.skip_missing = in.boolean("skip_missing", skip_missing);
+    r.rate_hz = in.number("rate_hz", r.rate_hz, 0.1, 100.0);
+    r.camera_pitch = in.number("camera_pitch", 0.0, -1.5707, 1.5707);
+    const YAML::Node list = in.raw("waypoints");
+    if (!list || !list.IsSequence() || list.size() == 0) in.fail("waypoints", "expected a non-empty list");
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      r.waypoints.push_back(in.numbers_of(list[i], "waypoints[" + std::to_string(i) + "]", 3, 4));
+    }
+  } else if (r.input_kind == "tum") {
+    in.only({"kind", "folder", "rate_hz"});
+    r.tum_folder = resolve(base, in.text("folder", "", true));
+    r.rate_hz = in.number("rate_hz", 0.0, 0.0, 100.0);
+  } else {
+    in.fail("kind", "expected flight or tum, got '" + r.input_kind + "'");
+  }
+}
+
+}  // namespace
+
+MissionOptions load_mission(const std::filesystem::path& path) {
+  const YAML::Node root = detail::load_yaml_file(path);
+  const Fields top(path, root, "");
+  if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
+  top.only({"mission", "duration_s", "stop_when_settled", "stop_timeout_s", "world", "skip_missing", "dds",
+            "link_budget", "gmm", "keyframes", "grid", "camera", "robots"});
+  MissionOptions m;
+  m.file = path;
+  m.name = top.text("mission", m.name);
+  m.duration_s = top.number("duration_s", m.duration_s, 1.0, 86400.0);
+  m.stop_when_settled = top.boolean("stop_when_settled", m.stop_when_settled);
+  m.stop_timeout_s = top.number("stop_timeout_s", m.stop_timeout_s, 0.1, 600.0);
+  const std::string world = top.text("world", "");
+  const bool skip_missing = top.boolean("skip_missing", false);
+
+  const Fields dds = top.child("dds", true);
+  dds.only({"domain_id", "transport"});
+  m.domain_id = static_cast<std::uint32_t>(dds.integer("domain_id", 0, 0, 232, true));
+  m.transport = dds.text("transport", m.transport);
+  if (m.transport != "udp" && m.transport != "shm")
+    dds.fail("transport", "expected udp or shm, got '" + m.transport + "'");
+  const std::optional<LinkBudgetOptions> budget = read_budget(top, "link_budget", std::nullopt);
+
+  const Fields gmm = top.child("gmm");
+  gmm.only({"components", "max_iterations"});
+  m.components = static_cast<int>(gmm.integer("components", m.components, 1, 1024));
+  m.max_iterations = static_cast<int>(gmm.integer("max_iterations", m.max_iterations, 1, 1000));
+  const Fields kf = top.child("keyframes");
+  kf.only({"lambda"});
+  m.lambda = kf.number("lambda", m.lambda, 1e-6, 1.0);
+  if (!(m.lambda > 0.0)) kf.fail("lambda", "must be > 0");
+
+  const Fields grid = top.child("grid");
+  grid.only({"size_m", "resolution", "max_range", "record_own_only"});
+  if (grid.has("size_m")) {
+    const std::vector<double> s = grid.numbers("size_m", 3, 3);
+    for (std::size_t i = 0; i < 3; ++i) {
+      if (!(s[i] > 0.0 && s[i] <= 1000.0)) grid.fail("size_m", "each edge must be in (0, 1000] m");
+      m.grid_size_m[i] = s[i];
+    }
+  }
+  m.grid_resolution = grid.number("resolution", m.grid_resolution, 0.01, 10.0);
+  m.grid_max_range = grid.number("max_range", m.grid_max_range, 0.1, 1000.0);
+  m.record_own_only = grid.boolean("record_own_only", m.record_own_only);
+  double cells = 1.0;
+  for (double s : m.grid_size_m) cells *= std::ceil(s / m.grid_resolution);
+  if (cells > 64e6) grid.fail("resolution", "the grid would hold more than 64 million voxels");
+
+  const Fields cam = top.child("camera");
+  cam.only({"width", "height", "min_range", "max_range", "noise"});
+  m.camera_width = static_cast<int>(cam.integer("width", m.camera_width, 8, 4096));
+  m.camera_height = static_cast<int>(cam.integer("height", m.camera_height, 8, 4096));
+  m.camera_min_range = cam.number("min_range", m.camera_min_range, 0.0, 100.0);
+  m.camera_max_range = cam.number("max_range", m.camera_max_range, 0.1, 100.0);
+  if (m.camera_max_range <= m.camera_min_range) cam.fail("max_range", "must be greater than min_range");
+  m.camera_noise = cam.boolean("noise", m.camera_noise);
+
+  const YAML::Node robots = top.raw("robots");
+  if (!robots || !robots.IsSequence() || robots.size() == 0) top.fail("robots", "expected a non-empty list");
+  std::set<std::uint32_t> ids;
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    const Fields f(path, robots[i], "robots[" + std::to_string(i) + "]");
+    if (!robots[i].IsMap()) f.fail("", "expected a mapping");
+    f.only({"id", "start_transform", "start_delay_s", "link_budget", "input"});
+    MissionRobot r;
+    r.id = static_cast<std::uint32_t>(f.integer("id", 0, 0, UINT32_MAX, true));
+    if (!ids.insert(r.id).second) f.fail("id", std::to_string(r.id) + " is used by another robot");
+    const std::vector<double> t = f.numbers("start_transform", 6, 6);
+    for (std::size_t k = 3; k < 6; ++k) {
+      if (std::abs(t[k]) > 2.0 * M_PI) f.fail("start_transform", "angles are radians within [-2 pi, 2 pi]");
+    }
+    std::copy(t.begin(), t.end(), r.start_transform.begin());
+    r.start_delay_s = f.number("start_delay_s", 0.0, 0.0, 3600.0);
+    r.link_budget = read_budget(f, "link_budget", budget);
+    read_input(f.child("input", true), m, world, skip_missing, r);
+    m.robots.push_back(std::move(r));
+  }
+  return m;
+}
+
+std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
+  const MissionRobot& r = m.robots.at(index);
+  const auto pose = [](const std::array<double, 6>& t) {
+    YAML::Node n(YAML::NodeType::Sequence);
+    for (double v : t) n.push_back(v);
+    n.SetStyle(YAML::EmitterStyle::Flow);
+    return n;
+  };
+  YAML::Node root;
+  root["robot"]["id"] = r.id;
+  root["robot"]["start_transform"] = pose(r.start_transform);
+  YAML::Node peers(YAML::NodeType::Sequence);
+  for (const MissionRobot& p : m.robots) {
+    if (p.id == r.id) continue;
+    YAML::Node peer;
+    peer["id"] = p.id;
+    peer["start_transform"] = pose(p.start_transform);
+    peers.push_back(peer);
+  }
+  root["peers"] = peers;
+  YAML::Node input;
+  input["kind"] = r.input_kind;
+  if (r.input_kind == "flight") {
+    input["world"] = r.world;
+    input["skip_missing"] = r.skip_missing;
+    input["rate_hz"] = r.rate_hz;
+    input["camera_pitch"] = r.camera_pitch;
+    YAML::Node wps(YAML::NodeType::Sequence);
+    for (const std::vector<double>& w : r.waypoints) {
+      YAML::Node n(YAML::NodeType::Sequence);
+      for (double v : w) n.push_back(v);
+      n.SetStyle(YAML::EmitterStyle::Flow);
+      wps.push_back(n);
+    }
+    input["waypoints"] = wps;
+  } else {
+    input["folder"] = r.tum_folder.string();
+    input["rate_hz"] = r.rate_hz;
+  }
+  root["input"] = input;
+  root["camera"]["width"] = m.camera_width;
+  root["camera"]["height"] = m.camera_height;
+  root["camera"]["min_range"] = m.camera_min_range;
+  root["camera"]["max_range"] = m.camera_max_range;
+  root["camera"]["noise"] = m.camera_noise;
+  root["camera"]["seed"] = r.id + 1;
+  root["gmm"]["components"] = m.components;
+  root["gmm"]["max_iterations"] = m.max_iterations;
+  root["keyframes"]["lambda"] = m.lambda;
+  YAML::Node size(YAML::NodeType::Sequence);
+  for (double s : m.grid_size_m) size.push_back(s);
+  size.SetStyle(YAML::EmitterStyle::Flow);
+  root["grid"]["size_m"] = size;
+  root["grid"]["resolution"] = m.grid_resolution;
+  root["grid"]["max_range"] = m.grid_max_range;
+  root["grid"]["record_own_only"] = m.record_own_only;
+  root["dds"]["domain_id"] = m.domain_id;
+  root["dds"]["transport"] = m.transport;
+  if (r.link_budget) {
+    root["dds"]["link_budget"]["bytes_per_period"] = r.link_budget->bytes_per_period;
+    root["dds"]["link_budget"]["period_ms"] = r.link_budget->period_ms;
+  }
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::Comment("Written by speleo-mission from " + m.file.string() + " (robot " +
+                       std::to_string(r.id) + ")")
+      << YAML::Newline << root;
+  return std::string(out.c_str()) + "\n";
+}
+
+}  // namespace speleo::mission

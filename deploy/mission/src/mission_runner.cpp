@@ -1,0 +1,243 @@
+/// @file mission_runner.cpp
+/// @brief Robot processes: fork/exec with logs, polled status files, SIGTERM -> wait -> SIGKILL.
+
+#include "speleo/mission/mission_runner.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+namespace speleo::mission {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+[[nodiscard]] std::string read_text(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_text(const std::filesystem::path& p, const std::string& text) {
+  const std::filesystem::path tmp = p.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << text;
+    if (!out) throw std::runtime_error(tmp.string() + ": cannot write");
+  }
+  std::filesystem::rename(tmp, p);
+}
+
+/// One started process.
+struct Child {
+  pid_t pid = -1;
+  std::optional<int> exit_code;
+
+  void poll() {
+    if (exit_code || pid <= 0) return;
+    int status = 0;
+    if (waitpid(pid, &status, WNOHANG) == pid)
+      exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+};
+
+[[nodiscard]] Child start(const std::vector<std::string>& argv, const std::filesystem::path& log) {
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  Child c;
+  c.pid = fork();
+  if (c.pid < 0) throw std::runtime_error("fork failed for " + argv[0]);
+  if (c.pid == 0) {
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      dup2(fd, STDOUT_FILENO);
+      dup2(fd, STDERR_FILENO);
+      close(fd);
+    }
+    sigset_t none;
+    sigemptyset(&none);
+    sigprocmask(SIG_SETMASK, &none, nullptr);  // the launcher blocks its stop signals; the robot must not
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  return c;
+}
+
+[[nodiscard]] bool robot_settled(const std::filesystem::path& dir) {
+  const nlohmann::json j = nlohmann::json::parse(read_text(dir / "status.json"), nullptr, false);
+  return j.is_object() && j.value("state", "") == "settled";
+}
+
+}  // namespace
+
+const std::vector<std::string>& required_stats_fields() {
+  static const std::vector<std::string> fields = {"keyframes_published",     "bytes_published",
+                                                  "peer_keyframes_received", "peer_keyframes_applied",
+                                                  "sequence_gaps",           "deadline_misses"};
+  return fields;
+}
+
+bool MissionOutcome::ok() const {
+  for (const RobotOutcome& r : robots) {
+    if (!r.problem.empty()) return false;
+  }
+  return !robots.empty();
+}
+
+MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& run,
+                           const std::atomic<bool>& stop) {
+  MissionOptions mission = mission_in;
+  if (run.domain_id) mission.domain_id = *run.domain_id;
+  if (run.transport) mission.transport = *run.transport;
+  if (run.record_own_only) mission.record_own_only = *run.record_own_only;
+  const double duration_s = run.duration_s.value_or(mission.duration_s);
+
+  const std::filesystem::path robots_dir = run.output_dir / "robots";
+  std::filesystem::create_directories(robots_dir);
+  std::vector<std::filesystem::path> dirs;
+  for (std::size_t i = 0; i < mission.robots.size(); ++i) {
+    const std::filesystem::path dir = robots_dir / std::to_string(mission.robots[i].id);
+    std::filesystem::create_directories(dir);
+    std::filesystem::remove(dir / "status.json");
+    std::filesystem::remove(dir / "stats.json");
+    write_text(dir / "robot.yaml", robot_config_yaml(mission, i));
+    dirs.push_back(dir);
+  }
+
+  MissionOutcome outcome;
+  std::vector<Child> children(mission.robots.size());
+  std::vector<bool> started(mission.robots.size(), false);
+  const auto t0 = Clock::now();
+  const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  std::cout << "mission " << mission.name << ": " << mission.robots.size() << " robots, domain "
+            << mission.domain_id << ", " << mission.transport << ", at most " << duration_s << " s"
+            << std::endl;
+  while (true) {
+    for (std::size_t i = 0; i < children.size(); ++i) {
+      if (!started[i] && elapsed() >= mission.robots[i].start_delay_s) {
+        children[i] = start({run.robot_executable.string(), "--config", (dirs[i] / "robot.yaml").string(),
+                             "--output", dirs[i].string()},
+                            dirs[i] / "robot.log");
+        started[i] = true;
+        std::cout << "  robot " << mission.robots[i].id << " started (pid " << children[i].pid << ") at "
+                  << elapsed() << " s" << std::endl;
+      }
+      children[i].poll();
+    }
+    bool failed = false, settled = true;
+    for (std::size_t i = 0; i < children.size(); ++i) {
+      if (children[i].exit_code) failed = true;  // a robot only exits when told to
+      if (!started[i] || !robot_settled(dirs[i])) settled = false;
+    }
+    if (failed) {
+      outcome.stop_reason = "robot_failed";
+      break;
+    }
+    if (settled && mission.stop_when_settled) {
+      outcome.stop_reason = "settled";
+      break;
+    }
+    if (elapsed() >= duration_s) {
+      outcome.stop_reason = "duration";
+      break;
+    }
+    if (stop) {
+      outcome.stop_reason = "signal";
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the polling period
+  }
+  outcome.all_settled = true;
+  for (std::size_t i = 0; i < children.size(); ++i) {
+    if (!started[i] || !robot_settled(dirs[i])) outcome.all_settled = false;
+  }
+
+  // Stop: SIGTERM to all, then wait for each up to stop_timeout_s, then SIGKILL.
+  for (Child& c : children) {
+    if (c.pid > 0 && !c.exit_code) kill(c.pid, SIGTERM);
+  }
+  const auto stop_deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                std::chrono::duration<double>(mission.stop_timeout_s));
+  std::vector<bool> killed(children.size(), false);
+  while (true) {
+    bool running = false;
+    for (Child& c : children) {
+      c.poll();
+      if (c.pid > 0 && !c.exit_code) running = true;
+    }
+    if (!running) break;
+    if (Clock::now() >= stop_deadline) {
+      for (std::size_t i = 0; i < children.size(); ++i) {
+        if (children[i].pid > 0 && !children[i].exit_code) {
+          kill(children[i].pid, SIGKILL);
+          killed[i] = true;
+          int status = 0;
+          waitpid(children[i].pid, &status, 0);
+          children[i].exit_code = 128 + SIGKILL;
+        }
+      }
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  outcome.wall_s = elapsed();
+
+  nlohmann::json report = {{"mission", mission.name},
+                           {"file", mission.file.string()},
+                           {"domain_id", mission.domain_id},
+                           {"transport", mission.transport},
+                           {"stop_reason", outcome.stop_reason},
+                           {"all_settled", outcome.all_settled},
+                           {"wall_s", outcome.wall_s},
+                           {"robots", nlohmann::json::array()}};
+  for (std::size_t i = 0; i < children.size(); ++i) {
+    RobotOutcome r;
+    r.id = mission.robots[i].id;
+    r.exit_code = children[i].exit_code.value_or(-1);
+    r.killed = killed[i];
+    r.settled = started[i] && robot_settled(dirs[i]);
+    const nlohmann::json stats = nlohmann::json::parse(read_text(dirs[i] / "stats.json"), nullptr, false);
+    r.stats_ok = stats.is_object();
+    std::string missing;
+    for (const std::string& f : required_stats_fields()) {
+      if (!r.stats_ok || !stats.contains(f)) missing += (missing.empty() ? "" : ", ") + f;
+    }
+    if (!started[i]) {
+      r.problem = "never started";
+    } else if (!r.stats_ok) {
+      r.problem = "no readable stats.json";
+    } else if (!missing.empty()) {
+      r.problem = "stats.json lacks " + missing;
+      r.stats_ok = false;
+    } else if (r.killed) {
+      r.problem = "did not stop within " + std::to_string(mission.stop_timeout_s) + " s of SIGTERM (killed)";
+    } else if (r.exit_code != 0) {
+      r.problem =
+          "exit code " + std::to_string(r.exit_code) + " (see " + (dirs[i] / "robot.log").string() + ")";
+    }
+    nlohmann::json jr = {{"id", r.id},         {"exit_code", r.exit_code}, {"settled", r.settled},
+                         {"killed", r.killed}, {"problem", r.problem},     {"dir", dirs[i].string()}};
+    if (r.stats_ok) {
+      for (const std::string& f : required_stats_fields()) jr[f] = stats[f];
+      if (stats.contains("cpu")) jr["cpu_share"] = stats["cpu"].value("input_share", 0.0);
+    }
+    report["robots"].push_back(jr);
+    outcome.robots.push_back(r);
+  }
+  write_text(run.output_dir / "mission.json", report.dump(2) + "\n");
+  return outcome;
+}
+
+}  // namespace speleo::mission

@@ -1,0 +1,140 @@
+#pragma once
+/// @file robot_app.hpp
+/// @brief speleo-robot's application object: one robot agent of the paper's §2.1.
+///
+/// Per depth frame (paced at the input's rate): fit a GMM (one GmmFitter, reused), move it and the sensor
+/// pose into the robot's map frame, run the keyframe test on the frame's frustum, and for a keyframe
+/// publish it, merge it into the robot's GMM map and update the robot-centred local occupancy grid by
+/// sampling support-size points and raytracing them to the sensor pose. Peers' keyframes (speleo/keyframes,
+/// reliable, transient-local, keep-all) are moved into this robot's frame with the relative initial
+/// transform T_ij = T_i^-1 T_j (eq. 1, sensor pose too), merged and raytraced the same way, on the main
+/// thread. Odometry goes out at 10 Hz on its own thread; status (speleo/robot_status) on change and at
+/// 1 Hz. When the input is exhausted the robot keeps serving and applying peers' keyframes; it is
+/// *settled* once every configured peer has announced that its input is done and all of that peer's
+/// published keyframes were applied here. Outputs go to the output folder (see write_outputs()).
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "speleo/gmm/em_fit.hpp"
+#include "speleo/gmm/keyframe.hpp"
+#include "speleo/idl/speleo.h"
+#include "speleo/idl/speleoPubSubTypes.h"
+#include "speleo/occupancy/occupancy_grid.hpp"
+#include "speleo/qos/participant.hpp"
+#include "speleo/robot_agent/frame_source.hpp"
+#include "speleo/robot_agent/keyframe_publisher.hpp"
+#include "speleo/robot_agent/keyframe_subscriber.hpp"
+#include "speleo/robot_agent/robot_options.hpp"
+#include "speleo/robot_agent/topic_endpoints.hpp"
+#include "speleo/sensors/keyframe_selector.hpp"
+
+namespace speleo::robot_agent {
+
+/// Where a robot is in its run (written to status.json and published as speleo::RobotState).
+enum class RobotPhase { kMapping, kInputDone, kSettled };
+
+/// @brief Per-peer bookkeeping.
+struct PeerProgress {
+  geometry::Pose to_own_frame;        ///< T_ij: the peer's map frame -> this robot's map frame
+  std::uint64_t applied = 0;          ///< keyframes merged and raytraced here
+  bool input_done = false;            ///< the peer announced its input is exhausted
+  std::uint64_t final_published = 0;  ///< its keyframes_published at that announcement
+};
+
+/// @brief One robot agent. Builds its DDS entities in the constructor (participant, keyframe publisher and
+/// subscriber, odometry writer and reader, status writer and reader) and tears them down in reverse order.
+class RobotApp {
+ public:
+  /// @throws std::invalid_argument / io::ReadError on bad options or input, std::runtime_error when DDS
+  /// refuses an entity or the output folder cannot be made.
+  explicit RobotApp(RobotOptions options);
+  ~RobotApp();
+  RobotApp(const RobotApp&) = delete;
+  RobotApp& operator=(const RobotApp&) = delete;
+
+  /// Runs until request_stop() (or, with @p exit_when_settled, until settled). Writes the outputs when it
+  /// settles and again on return. Returns the process exit code (0).
+  [[nodiscard]] int run(bool exit_when_settled = false);
+  /// Asks run() to return soon (thread-safe, signal-thread-safe through a plain atomic and notify).
+  void request_stop();
+
+  /// Writes DIR/stats.json, DIR/grid.bin (and grid_own.bin), DIR/grid_occupied.ply, DIR/map.json and
+  /// DIR/status.json, each atomically.
+  void write_outputs();
+
+ private:
+  struct PeerKeyframe {
+    ReceivedKeyframe keyframe;
+    std::chrono::steady_clock::time_point received_at;
+  };
+
+  void process_frame(Frame& frame);
+  void add_keyframe(const gmm::KeyframeGmm& kf_own_frame, bool own, const geometry::Pose& to_own_frame,
+                    const gmm::KeyframeGmm& kf_source_frame);
+  void drain_peer_keyframes();
+  void on_peer_keyframe(const ReceivedKeyframe& kf);
+  void on_peer_status(const speleo::RobotStatus& status);
+  void publish_status();
+  void odometry_loop();
+  [[nodiscard]] bool settled() const;
+  [[nodiscard]] std::string stats_json() const;
+  void set_phase(RobotPhase phase);
+
+  RobotOptions options_;
+  std::unique_ptr<FrameSource> source_;
+  sensors::PinholeCamera camera_;
+  gmm::GmmFitter fitter_;
+  sensors::KeyframeSelector selector_;
+  occupancy::OccupancyGrid grid_;
+  std::unique_ptr<occupancy::OccupancyGrid> own_grid_;  ///< only own keyframes (record_own_only)
+  std::mt19937_64 rng_;
+  gmm::GaussianMixture map_;  ///< every keyframe (own and peers'), in this robot's map frame
+
+  // Counters and timings (main thread, except where atomic).
+  std::uint64_t frames_ = 0, frames_late_ = 0, frames_skipped_ = 0, keyframes_made_ = 0;
+  std::uint64_t unknown_peer_keyframes_ = 0;
+  std::vector<double> fit_ms_, own_update_ms_, peer_update_ms_, peer_latency_ms_;
+  std::chrono::steady_clock::time_point start_;
+  double input_done_wall_s_ = 0.0, input_done_cpu_s_ = 0.0;
+  std::atomic<RobotPhase> phase_{RobotPhase::kMapping};
+
+  // Peers: written by DDS threads (status) and the main thread (applied), under peers_mutex_.
+  mutable std::mutex peers_mutex_;
+  std::map<std::uint32_t, PeerProgress> peers_;
+
+  // Incoming peer keyframes, handed from the DDS thread to the main thread.
+  std::mutex queue_mutex_;
+  std::condition_variable queue_changed_;
+  std::deque<PeerKeyframe> queue_;
+  std::atomic<bool> stop_{false};
+
+  // Latest body pose in the map frame, for the odometry thread.
+  std::mutex pose_mutex_;
+  geometry::Pose body_pose_;
+  Eigen::Vector3d velocity_ = Eigen::Vector3d::Zero();
+  double last_frame_time_s_ = -1.0;
+  std::atomic<std::uint64_t> odometry_published_{0}, odometry_failures_{0}, odometry_received_{0};
+  std::atomic<std::uint64_t> status_published_{0};
+
+  // DDS entities, in creation order (destroyed in reverse).
+  std::unique_ptr<qos::Participant> participant_;
+  std::unique_ptr<KeyframePublisher> keyframes_out_;
+  std::unique_ptr<KeyframeSubscriber> keyframes_in_;
+  std::unique_ptr<TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>> odometry_out_;
+  std::unique_ptr<TopicReader<speleo::Odometry, speleo::OdometryPubSubType>> odometry_in_;
+  std::unique_ptr<TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_out_;
+  std::unique_ptr<TopicReader<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_in_;
+  std::thread odometry_thread_;
+};
+
+}  // namespace speleo::robot_agent

@@ -1,0 +1,493 @@
+/// @file robot_app.cpp
+/// @brief The robot agent: frames -> GMM -> keyframes -> topic; peers' keyframes -> transform -> merge ->
+/// local grid; odometry at 10 Hz; stats and the final grid on disk.
+
+#include "speleo/robot_agent/robot_app.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <numeric>
+
+#include <nlohmann/json.hpp>
+
+#include "speleo/io/atomic_file.hpp"
+#include "speleo/io/gmm_json.hpp"
+#include "speleo/io/ply_writer.hpp"
+#include "speleo/occupancy/gmm_update.hpp"
+#include "speleo/robot_agent/grid_file.hpp"
+#include "speleo/sim/depth_camera.hpp"
+
+namespace speleo::robot_agent {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr double kOdometryScheduleFactor = 0.95;
+
+[[nodiscard]] double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+[[nodiscard]] std::uint64_t unix_ns() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+
+/// Process CPU time (user + system, every thread), seconds.
+[[nodiscard]] double process_cpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+/// mean, p50, p95, max of a sample (zeros when empty).
+[[nodiscard]] nlohmann::json summary(std::vector<double> v) {
+  if (v.empty()) return {{"count", 0}, {"mean", 0.0}, {"p50", 0.0}, {"p95", 0.0}, {"max", 0.0}};
+  std::sort(v.begin(), v.end());
+  const auto at = [&](double q) {
+    return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
+  };
+  return {{"count", v.size()},
+          {"mean", std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size())},
+          {"p50", at(0.5)},
+          {"p95", at(0.95)},
+          {"max", v.back()}};
+}
+
+[[nodiscard]] occupancy::OccupancyGridOptions grid_options(const LocalGridOptions& g,
+                                                           const Eigen::Vector3d& c) {
+  occupancy::OccupancyGridOptions o;
+  o.resolution = g.resolution;
+  for (int i = 0; i < 3; ++i) o.dims[i] = static_cast<std::uint32_t>(std::ceil(g.size_m[i] / g.resolution));
+  o.centre = c;
+  return o;
+}
+
+[[nodiscard]] const char* to_string(RobotPhase p) {
+  switch (p) {
+    case RobotPhase::kMapping:
+      return "mapping";
+    case RobotPhase::kInputDone:
+      return "input_done";
+    case RobotPhase::kSettled:
+      return "settled";
+  }
+  return "unknown";
+}
+
+[[nodiscard]] geometry::Pose to_map_frame(const RobotOptions& o, const geometry::Pose& in_world) {
+  return o.start_transform.inverse() * in_world;
+}
+
+}  // namespace
+
+RobotApp::RobotApp(RobotOptions options)
+    : options_(std::move(options)),
+      source_(make_frame_source(options_.input, options_.camera)),
+      camera_(source_->intrinsics()),
+      fitter_([&] {
+        gmm::EmOptions em;
+        em.components = options_.components;
+        em.max_iterations = options_.max_iterations;
+        em.seed = options_.robot_id + 1;
+        return em;
+      }()),
+      selector_([&] {
+        sensors::KeyframeSelectorOptions ko;
+        ko.lambda = options_.lambda;
+        return ko;
+      }()),
+      grid_(grid_options(options_.grid, Eigen::Vector3d::Zero())),
+      rng_(0x5eed0000u + options_.robot_id) {
+  options_.validate();
+  if (options_.grid.record_own_only)
+    own_grid_ =
+        std::make_unique<occupancy::OccupancyGrid>(grid_options(options_.grid, Eigen::Vector3d::Zero()));
+  for (const PeerOptions& p : options_.peers) {
+    PeerProgress progress;
+    progress.to_own_frame = options_.start_transform.inverse() * p.start_transform;  // T_ij = T_i^-1 T_j
+    peers_.emplace(p.id, progress);
+  }
+  std::filesystem::create_directories(options_.output_dir);
+
+  participant_ = std::make_unique<qos::Participant>(options_.dds);
+  KeyframePublisherOptions po;
+  po.robot_id = options_.robot_id;
+  po.use_link_budget = options_.dds.link_budget.has_value();
+  keyframes_out_ = std::make_unique<KeyframePublisher>(*participant_, po);
+  KeyframeSubscriberOptions so;
+  so.ignore_robot_id = options_.robot_id;
+  keyframes_in_ = std::make_unique<KeyframeSubscriber>(
+      *participant_, so,
+      [this](const ReceivedKeyframe& kf, const speleo::Keyframe&) { on_peer_keyframe(kf); });
+  odometry_out_ = std::make_unique<TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>>(*participant_,
+                                                                                              idl::kOdometry);
+  odometry_in_ = std::make_unique<TopicReader<speleo::Odometry, speleo::OdometryPubSubType>>(
+      *participant_, idl::kOdometry, [this](const speleo::Odometry& m) {
+        if (m.robot_id() != options_.robot_id) ++odometry_received_;
+      });
+  status_out_ = std::make_unique<TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
+      *participant_, idl::kRobotStatus);
+  status_in_ = std::make_unique<TopicReader<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
+      *participant_, idl::kRobotStatus, [this](const speleo::RobotStatus& s) { on_peer_status(s); });
+}
+
+RobotApp::~RobotApp() {
+  request_stop();
+  if (odometry_thread_.joinable()) odometry_thread_.join();
+  // Readers first (no callback may reach a half-destroyed object), then writers, then the participant.
+  status_in_.reset();
+  odometry_in_.reset();
+  keyframes_in_.reset();
+  status_out_.reset();
+  odometry_out_.reset();
+  keyframes_out_.reset();
+  participant_.reset();
+}
+
+void RobotApp::request_stop() {
+  stop_ = true;
+  { const std::lock_guard lock(queue_mutex_); }
+  queue_changed_.notify_all();
+}
+
+int RobotApp::run(bool exit_when_settled) {
+  start_ = Clock::now();
+  odometry_thread_ = std::thread([this] { odometry_loop(); });
+  publish_status();
+  Frame frame;
+  auto next_status = start_ + std::chrono::seconds(1);
+  bool written_settled = false;
+  while (!stop_) {
+    bool have_frame = false;
+    Clock::time_point frame_due = Clock::time_point::max();
+    if (phase_ == RobotPhase::kMapping) {
+      if (source_->next(frame)) {
+        have_frame = true;
+        frame_due =
+            start_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(frame.time_s));
+      } else {
+        input_done_wall_s_ = std::chrono::duration<double>(Clock::now() - start_).count();
+        input_done_cpu_s_ = process_cpu_s();
+        set_phase(RobotPhase::kInputDone);
+      }
+    }
+    // Until the frame is due (forever once the input is done): apply peers' keyframes as they come,
+    // publish the status heartbeat, and settle.
+    while (!stop_) {
+      drain_peer_keyframes();
+      const auto now = Clock::now();
+      if (now >= next_status) {
+        publish_status();
+        next_status += std::chrono::seconds(1);
+      }
+      if (phase_ == RobotPhase::kInputDone && settled()) set_phase(RobotPhase::kSettled);
+      if (phase_ == RobotPhase::kSettled && !written_settled) {
+        write_outputs();
+        written_settled = true;
+        std::cout << "robot " << options_.robot_id << ": settled" << std::endl;
+        if (exit_when_settled) stop_ = true;
+      }
+      if (have_frame && now >= frame_due) break;
+      std::unique_lock lock(queue_mutex_);
+      queue_changed_.wait_until(lock, std::min(next_status, frame_due),
+                                [&] { return stop_ || !queue_.empty(); });
+    }
+    if (stop_) break;
+    if (Clock::now() - frame_due > std::chrono::milliseconds(50)) ++frames_late_;
+    process_frame(frame);
+  }
+  stop_ = true;
+  if (odometry_thread_.joinable()) odometry_thread_.join();
+  drain_peer_keyframes();
+  write_outputs();
+  return 0;
+}
+
+void RobotApp::set_phase(RobotPhase phase) {
+  phase_ = phase;
+  publish_status();
+}
+
+void RobotApp::process_frame(Frame& frame) {
+  ++frames_;
+  const geometry::Pose optical = to_map_frame(options_, frame.optical_in_world);
+  const geometry::Pose body = sim::DepthCamera::body_pose(optical);
+  {
+    const std::lock_guard lock(pose_mutex_);
+    const double dt = frame.time_s - last_frame_time_s_;
+    if (last_frame_time_s_ >= 0.0 && dt > 0.0)
+      velocity_ = (body.translation() - body_pose_.translation()) / dt;
+    last_frame_time_s_ = frame.time_s;
+    body_pose_ = body;
+  }
+  grid_.recentre(body.translation());
+  if (own_grid_) own_grid_->recentre(body.translation());
+
+  const sensors::PointCloud points = camera_.to_points(frame.depth);
+  if (points.size() < static_cast<std::size_t>(4 * options_.components)) {
+    ++frames_skipped_;  // too few returns to learn K components from (facing open space, or a wall at < min)
+    return;
+  }
+  const auto t0 = Clock::now();
+  gmm::FitResult fit = fitter_.fit(points);
+  fit_ms_.push_back(ms_since(t0));
+  const sensors::Frustum frustum(source_->intrinsics(), optical);
+  if (!selector_.consider(frustum).is_keyframe) return;
+  ++keyframes_made_;
+  gmm::KeyframeGmm kf{fit.mixture.transformed(optical), optical};
+  if (!keyframes_out_->publish(kf))
+    std::cerr << "robot " << options_.robot_id << ": keyframe write refused by DDS" << std::endl;
+  add_keyframe(kf, true, geometry::Pose(), kf);
+}
+
+void RobotApp::add_keyframe(const gmm::KeyframeGmm& kf_own_frame, bool own,
+                            const geometry::Pose& to_own_frame, const gmm::KeyframeGmm& kf_source_frame) {
+  map_ = map_.empty() ? kf_own_frame.mixture : gmm::merge({map_, kf_own_frame.mixture});
+  occupancy::GmmUpdateOptions uo;
+  uo.max_range = options_.grid.max_range;
+  const auto t0 = Clock::now();
+  (void)occupancy::update_from_keyframe(grid_, kf_source_frame, to_own_frame, rng_, uo);
+  if (own && own_grid_)
+    (void)occupancy::update_from_keyframe(*own_grid_, kf_source_frame, to_own_frame, rng_, uo);
+  (own ? own_update_ms_ : peer_update_ms_).push_back(ms_since(t0));
+}
+
+void RobotApp::on_peer_keyframe(const ReceivedKeyframe& kf) {
+  {
+    const std::lock_guard lock(queue_mutex_);
+    queue_.push_back({kf, Clock::now()});
+  }
+  queue_changed_.notify_all();
+}
+
+void RobotApp::drain_peer_keyframes() {
+  while (true) {
+    PeerKeyframe item;
+    {
+      const std::lock_guard lock(queue_mutex_);
+      if (queue_.empty()) return;
+      item = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    const std::uint32_t id = item.keyframe.header.robot_id;
+    geometry::Pose to_own;
+    {
+      const std::lock_guard lock(peers_mutex_);
+      const auto it = peers_.find(id);
+      if (it == peers_.end()) {
+        ++unknown_peer_keyframes_;  // not in this mission's peer list: no relative transform to apply
+        continue;
+      }
+      to_own = it->second.to_own_frame;
+    }
+    // Eq. 1 on the mixture and the sensor pose: into this robot's map frame.
+    const gmm::KeyframeGmm& src = item.keyframe.keyframe;
+    const gmm::KeyframeGmm mine{src.mixture.transformed(to_own), to_own * src.sensor_pose};
+    add_keyframe(mine, false, to_own, src);
+    peer_latency_ms_.push_back(ms_since(item.received_at));
+    const std::lock_guard lock(peers_mutex_);
+    ++peers_[id].applied;
+  }
+}
+
+void RobotApp::on_peer_status(const speleo::RobotStatus& s) {
+  if (s.robot_id() == options_.robot_id) return;
+  bool wake = false;
+  {
+    const std::lock_guard lock(peers_mutex_);
+    const auto it = peers_.find(s.robot_id());
+    if (it == peers_.end()) return;
+    if (s.state() == speleo::ROBOT_STOPPED && !it->second.input_done) {
+      it->second.input_done = true;
+      it->second.final_published = s.keyframes_published();
+      wake = true;
+    }
+  }
+  if (wake) {
+    { const std::lock_guard lock(queue_mutex_); }
+    queue_changed_.notify_all();
+  }
+}
+
+bool RobotApp::settled() const {
+  const std::lock_guard lock(peers_mutex_);
+  for (const auto& [id, p] : peers_) {
+    if (!p.input_done || p.applied < p.final_published) return false;
+  }
+  return true;
+}
+
+void RobotApp::publish_status() {
+  const KeyframePublisherStats ks = keyframes_out_->stats();
+  const KeyframeSubscriberStats rs = keyframes_in_->stats();
+  speleo::RobotStatus s;
+  s.robot_id(options_.robot_id);
+  s.stamp_ns(unix_ns());
+  s.state(phase_ == RobotPhase::kMapping ? speleo::ROBOT_MAPPING : speleo::ROBOT_STOPPED);
+  s.keyframes_published(ks.keyframes_published);
+  s.bytes_published(ks.bytes_published);
+  s.peer_keyframes_received(rs.received);
+  std::uint64_t applied = 0;
+  {
+    const std::lock_guard lock(peers_mutex_);
+    for (const auto& [id, p] : peers_) applied += p.applied;
+  }
+  s.peer_keyframes_applied(applied);
+  s.sequence_gaps(rs.sequence_gaps);
+  s.deadline_misses(odometry_out_->listener().events().offered_deadline_missed +
+                    odometry_in_->events().requested_deadline_missed);
+  s.message(to_string(phase_.load()));
+  if (status_out_->write(s)) ++status_published_;
+  io::write_file_atomic(
+      options_.output_dir / "status.json",
+      nlohmann::json{{"robot_id", options_.robot_id}, {"state", to_string(phase_.load())}}.dump() + "\n");
+}
+
+void RobotApp::odometry_loop() {
+  // The odometry QoS deadline equals the nominal period (100 ms at 10 Hz), which leaves no room for timer
+  // wake-up jitter: on an exact 100 ms schedule about every other period was counted as missed. Writing
+  // 5 % ahead of the period keeps every gap under the deadline.
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(kOdometryScheduleFactor / options_.odometry_rate_hz));
+  speleo::Odometry msg;
+  msg.robot_id(options_.robot_id);
+  std::uint64_t seq = 0;
+  std::mutex m;
+  std::condition_variable never;
+  for (auto next = Clock::now(); !stop_; next += period) {
+    {
+      std::unique_lock lock(m);
+      // Woken only by the schedule; stop_ is checked every period.
+      never.wait_until(lock, next, [&] { return stop_.load(); });
+    }
+    if (stop_) break;
+    geometry::Pose body;
+    Eigen::Vector3d v;
+    {
+      const std::lock_guard lock(pose_mutex_);
+      body = body_pose_;
+      v = body.rotation().transpose() * velocity_;
+    }
+    msg.sequence_number(seq++);
+    msg.stamp_ns(unix_ns());
+    msg.pose(body.to_wire());
+    msg.twist(
+        {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z()), 0.f, 0.f, 0.f});
+    if (odometry_out_->write(msg)) {
+      ++odometry_published_;
+    } else {
+      ++odometry_failures_;
+    }
+  }
+}
+
+std::string RobotApp::stats_json() const {
+  using nlohmann::json;
+  const KeyframePublisherStats ks = keyframes_out_->stats();
+  const KeyframeSubscriberStats rs = keyframes_in_->stats();
+  const qos::WriterEvents ow = odometry_out_->listener().events();
+  const qos::ReaderEvents orr = odometry_in_->events();
+  const double wall_s = std::chrono::duration<double>(Clock::now() - start_).count();
+  const double cpu_s = process_cpu_s();
+  json peers = json::object();
+  std::uint64_t applied = 0;
+  {
+    const std::lock_guard lock(peers_mutex_);
+    for (const auto& [id, p] : peers_) {
+      applied += p.applied;
+      json j = {{"applied", p.applied}, {"input_done", p.input_done}, {"final_published", p.final_published}};
+      if (const auto it = rs.peers.find(id); it != rs.peers.end()) {
+        j["received"] = it->second.received;
+        j["sequence_gaps"] = it->second.gaps;
+        j["out_of_order"] = it->second.out_of_order;
+      } else {
+        j["received"] = 0;
+      }
+      peers[std::to_string(id)] = j;
+    }
+  }
+  json rejected = json::object();
+  for (std::size_t i = 1; i < kKeyframeRejectionCount; ++i) {
+    rejected[std::string(to_string(static_cast<KeyframeRejection>(i)))] = rs.rejected_by_reason[i];
+  }
+  const auto counts = grid_.counts();
+  json j = {
+      {"robot_id", options_.robot_id},
+      {"state", to_string(phase_.load())},
+      {"frames", frames_},
+      {"frames_total", source_->frame_count()},
+      {"frames_late", frames_late_},
+      {"frames_skipped", frames_skipped_},
+      {"keyframes_made", keyframes_made_},
+      {"keyframes_published", ks.keyframes_published},
+      {"bytes_published", ks.bytes_published},
+      {"keyframe_write_failures", ks.write_failures},
+      {"peer_keyframes_received", rs.received},
+      {"peer_keyframes_applied", applied},
+      {"peer_keyframes_rejected", rs.rejected},
+      {"peer_keyframes_rejected_by_reason", rejected},
+      {"unknown_peer_keyframes", unknown_peer_keyframes_},
+      {"sequence_gaps", rs.sequence_gaps},
+      {"deadline_misses", ow.offered_deadline_missed + orr.requested_deadline_missed},
+      {"odometry",
+       {{"published", odometry_published_.load()},
+        {"write_failures", odometry_failures_.load()},
+        {"received", odometry_received_.load()},
+        {"offered_deadline_missed", ow.offered_deadline_missed},
+        {"requested_deadline_missed", orr.requested_deadline_missed},
+        {"rate_hz", options_.odometry_rate_hz},
+        {"schedule_period_ms", 1000.0 * kOdometryScheduleFactor / options_.odometry_rate_hz}}},
+      {"status_published", status_published_.load()},
+      {"peers", peers},
+      {"fit_ms", summary(fit_ms_)},
+      {"own_grid_update_ms", summary(own_update_ms_)},
+      {"peer_grid_update_ms", summary(peer_update_ms_)},
+      {"peer_apply_latency_ms", summary(peer_latency_ms_)},
+      {"cpu",
+       {{"wall_s", wall_s},
+        {"process_cpu_s", cpu_s},
+        {"share", wall_s > 0 ? cpu_s / wall_s : 0.0},
+        {"input_wall_s", input_done_wall_s_},
+        {"input_cpu_s", input_done_cpu_s_},
+        {"input_share", input_done_wall_s_ > 0 ? input_done_cpu_s_ / input_done_wall_s_ : 0.0}}},
+      {"grid",
+       {{"resolution", grid_.resolution()},
+        {"dims", {grid_.dims()[0], grid_.dims()[1], grid_.dims()[2]}},
+        {"origin", {grid_.origin().x(), grid_.origin().y(), grid_.origin().z()}},
+        {"unknown", counts[0]},
+        {"free", counts[1]},
+        {"occupied", counts[2]},
+        {"file", "grid.bin"}}},
+      {"gmm_map_components", map_.size()},
+      {"dds",
+       {{"domain_id", options_.dds.domain_id},
+        {"transport", std::string(qos::to_string(options_.dds.transport.kind))},
+        {"link_budget_bps", options_.dds.link_budget ? options_.dds.link_budget->bits_per_second() : 0.0}}},
+  };
+  return j.dump(2) + "\n";
+}
+
+void RobotApp::write_outputs() {
+  const std::filesystem::path& dir = options_.output_dir;
+  write_grid_file(dir / "grid.bin", grid_, options_.robot_id);
+  if (own_grid_) write_grid_file(dir / "grid_own.bin", *own_grid_, options_.robot_id);
+  sensors::PointCloud occupied;
+  for (std::uint32_t i = 0; i < grid_.size(); ++i) {
+    if (grid_.occupancy(i) == occupancy::Occupancy::occupied)
+      occupied.push_back(grid_.voxel_centre(i).cast<float>());
+  }
+  io::write_ply(dir / "grid_occupied.ply", occupied);
+  if (!map_.empty()) io::write_map_json(dir / "map.json", gmm::KeyframeGmm{map_, geometry::Pose()});
+  io::write_file_atomic(dir / "stats.json", stats_json());
+  io::write_file_atomic(
+      dir / "status.json",
+      nlohmann::json{{"robot_id", options_.robot_id}, {"state", to_string(phase_.load())}}.dump() + "\n");
+}
+
+}  // namespace speleo::robot_agent
