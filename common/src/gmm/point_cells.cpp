@@ -126,7 +126,7 @@ struct CellAggregator::Storage {
   VoxelTable table;
   std::vector<CellSums> cells, spare;
   PointCells out;
-  double start_size = 0.03;  ///< first-pass voxel size, adapted from frame to frame
+  double start_size = 0.03;  ///< first-pass voxel size (fixed: the result depends on the input alone)
 };
 
 namespace {
@@ -176,9 +176,9 @@ const PointCells& CellAggregator::aggregate(const sensors::PointCloud& points, s
     to_soa(st.cells, origin, 0.0, st.out);
     return st.out;
   }
-  // First pass straight from the points, at the voxel size that suited the previous frame (frames of a
-  // stream are alike); then coarsen the cells (cells on a surface scale as 1 / size^2) until near the
-  // target, or start again finer when the first guess was already too coarse.
+  // First pass straight from the points at a fixed voxel size, then coarsen the cells (cells on a
+  // surface scale as 1 / size^2) until near the target, or start again finer when the first pass was
+  // already too coarse. Nothing carries over between calls, so equal inputs give equal cells.
   double size = st.start_size;
   for (int attempt = 0; attempt < 4; ++attempt) {
     bin_points(points, origin, size, st);
@@ -193,8 +193,6 @@ const PointCells& CellAggregator::aggregate(const sensors::PointCloud& points, s
     rebin(st.cells, size, st.table, st.spare);
     st.cells.swap(st.spare);
   }
-  // Next frame starts a little finer than this one ended, so that it normally only coarsens.
-  st.start_size = std::max(kMinVoxel, size * 0.7);
   to_soa(st.cells, origin, size, st.out);
   return st.out;
 }

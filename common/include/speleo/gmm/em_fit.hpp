@@ -31,7 +31,7 @@ struct EmOptions {
   /// The fast fitter bins points into voxels whose size it picks to give about this many cells,
   /// and runs EM on the cells' sufficient statistics (count, mean, covariance): every point counts.
   /// 0 = one cell per point (exact EM on all points, slow).
-  std::size_t target_cells = 10000;
+  std::size_t target_cells = 14000;
   int kmeans_iterations = 4;         ///< Lloyd iterations after k-means++ seeding
   int seeding_trials = 3;            ///< greedy k-means++ candidates per centre (1 = plain)
   std::size_t seeding_cells = 2048;  ///< k-means++ and Lloyd run on a random sample of this many cells
