@@ -14,7 +14,7 @@ duration_s: 60
 stop_when_settled: true
 stop_timeout_s: 10
 world: procedural:seed=7
-dds: {domain_id: 40, transport: udp}
+dds: {domain_id: 20, transport: udp}
 link_budget: {bytes_per_period: 3125, period_ms: 100}   # 0.25 Mbit/s per robot, the paper's upper link
 gmm: {components: 100, max_iterations: 25}
 keyframes: {lambda: 0.6}

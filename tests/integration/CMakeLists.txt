@@ -12,3 +12,8 @@ target_link_libraries(test_integration PRIVATE speleo_test_support GTest::gtest_
                                                nlohmann_json::nlohmann_json speleo_warnings)
 add_dependencies(test_integration speleo-dds-probe)
 gtest_discover_tests(test_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "integration" TIMEOUT 60)
+
+# Mission tests (mission_test.cpp): speleo-mission starts real speleo-robot processes; the checker reads their
+# grids against the simulator's ground truth (speleo::sim, through speleo::robot_agent).
+# (Defined later in the top-level CMakeLists; add_dependencies resolves names at generate time.)
+add_dependencies(test_integration speleo-mission speleo-robot)
