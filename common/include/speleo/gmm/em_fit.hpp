@@ -42,7 +42,7 @@ struct EmOptions {
   /// A component whose effective point count falls below this is collapsed: it is re-seeded at the
   /// worst-explained point (up to max_reseeds times per fit), then dropped if it collapses again.
   double min_component_points = 3.0;
-  int max_reseeds = 20;
+  int max_reseeds = 200;
   /// Adaptive over-relaxed EM: each step goes eta times as far as the EM update, eta growing by
   /// overrelaxation_growth (up to overrelaxation_max) while the likelihood rises, reset to 1 otherwise.
   bool overrelaxation = true;
