@@ -25,3 +25,12 @@ echo "== GMM of the frame"
 "$gmm" sample "$out/frame_map.json" --count 20000 --output "$out/frame_resampled.ply"
 echo "== outputs in $out: world.json, cave_top.png, frame_depth.png, frame_map.json, frame_report.json," \
   "frame_map.sgmm, frame_resampled.ply"
+
+# Two robot agents over DDS (issue 4): the launcher flies both through the same procedural cave, each maps
+# with GMM keyframes, receives the other's, and leaves stats and its final local grid.
+"$root/deploy/build.sh" speleo-robot speleo-mission
+echo "== mission: two robots in the procedural cave (deploy/missions/two-robot-cave.yaml)"
+"$build/deploy/mission/speleo-mission" run "$root/deploy/missions/two-robot-cave.yaml" --output "$out/mission" \
+  --duration 60
+echo "== mission outputs in $out/mission: mission.json, robots/<id>/{stats.json,grid.bin,grid_occupied.ply," \
+  "map.json,robot.yaml,robot.log}"

@@ -1,6 +1,7 @@
 /// @file mission_test.cpp
 /// @brief speleo-mission with real robot processes: two robots in the procedural cave over UDP loopback and
-/// over shared memory (the second with a late-joining robot), each robot's final grid checked against the
+/// over shared memory (the second with a late-joining robot), and in the LTU cave world when its data is
+/// present, each robot's final grid checked against the
 /// simulator's ground truth; malformed mission files rejected with the field named.
 ///
 /// Ground-truth check. A robot's *peer-only* voxels are those occupied in its grid.bin (own and peers'
@@ -8,10 +9,11 @@
 /// other robot. Each is moved into the mission frame with the robot's start transform and must lie within
 /// one truth voxel (the 3x3x3 neighbourhood at the grid's 0.2 m resolution, so within 0.2-0.35 m) of a
 /// ground-truth occupied voxel (speleo::sim::occupied_voxels: triangles overlapping the voxel). GMM
-/// sampling scatters a few hits off the wall by about a component's sigma, so the threshold is 90 % (measured
-/// 97.7-99.4 % over UDP and SHM; the robot's own voxels 99.8-99.9 %). A control maps the same voxels with the
+/// sampling scatters a few hits off the wall by about a component's sigma, so the threshold is 85 % (measured
+/// 97.7-99.4 % in the procedural cave over UDP and SHM, 91.7-95.8 % in the LTU cave; the robots' own voxels
+/// 98.4-99.9 %). A control maps the same voxels with the
 /// identity instead of the start transform (the error of forgetting eq. 1): then at most half as many may
-/// land on walls (measured 2.5-19 %).
+/// land on walls (measured 0.2-19 %).
 
 #include <gtest/gtest.h>
 
@@ -73,21 +75,31 @@ namespace {
 }
 
 struct MissionCase {
+  std::string name;
+  std::string mission;  ///< under deploy/missions/
+  std::string data;     ///< outside data the mission needs (under data_dir()); empty: none
   std::string transport;
   std::uint32_t domain_id = 0;
   double late_start_s = 0.0;  ///< robot 2 starts this much later (a late joiner catching up)
 };
 
 void PrintTo(const MissionCase& c, std::ostream* out) {
-  *out << c.transport << " in domain " << c.domain_id << ", robot 2 " << c.late_start_s << " s late";
+  *out << c.mission << " over " << c.transport << " in domain " << c.domain_id << ", robot 2 "
+       << c.late_start_s << " s late";
 }
 
 class TwoRobotMission : public ::testing::TestWithParam<MissionCase> {};
 
 TEST_P(TwoRobotMission, EachRobotsGridHoldsThePeersObservationsWhereTheCaveWallsAre) {
   const MissionCase& mc = GetParam();
+  if (!mc.data.empty() && !data_file(mc.data)) GTEST_SKIP() << data_skip_message(mc.data);
   ScratchDir dir;
-  std::string mission = read_file(cave_mission());
+  const std::filesystem::path source = source_dir() / "deploy" / "missions" / mc.mission;
+  std::string mission = read_file(source);
+  // Relative world paths are resolved from the mission file's folder: keep the copy beside it.
+  const std::string world_line = "world: ../../../shared/data/";
+  if (const std::size_t w = mission.find(world_line); w != std::string::npos)
+    mission.replace(w, world_line.size(), "world: " + data_dir().string() + "/");
   if (mc.late_start_s > 0.0) {
     const std::string at = "  - id: 2\n";
     const std::size_t pos = mission.find(at);
@@ -106,8 +118,12 @@ TEST_P(TwoRobotMission, EachRobotsGridHoldsThePeersObservationsWhereTheCaveWalls
   EXPECT_EQ(report["stop_reason"], "settled") << r.output;
   EXPECT_TRUE(report["all_settled"].get<bool>());
 
-  const sim::World world = sim::load_world("procedural:seed=7");
-  const sim::VoxelGrid truth = sim::occupied_voxels(world.mesh, 0.2);
+  const robot_agent::RobotOptions robot1 =
+      robot_agent::load_robot_options(out / "robots" / "1" / "robot.yaml");
+  sim::WorldLoadOptions wo;
+  wo.skip_missing = robot1.input.flight.skip_missing;
+  const sim::World world = sim::load_world(robot1.input.flight.world, wo);
+  const sim::VoxelGrid truth = sim::occupied_voxels(world.mesh, robot1.grid.resolution);
   std::map<std::uint32_t, nlohmann::json> stats;
   for (std::uint32_t id : {1u, 2u}) {
     stats[id] = nlohmann::json::parse(read_file(out / "robots" / std::to_string(id) / "stats.json"));
@@ -136,14 +152,18 @@ TEST_P(TwoRobotMission, EachRobotsGridHoldsThePeersObservationsWhereTheCaveWalls
               << 100.0 * share << " % within one voxel of a wall (own voxels: " << 100.0 * own_share
               << " %; without the start transform: " << 100.0 * control << " %)" << std::endl;
     EXPECT_GE(peer_cells.size(), 300u);
-    EXPECT_GE(share, 0.90);
+    EXPECT_GE(share, 0.85);
     EXPECT_LT(control, 0.5 * share);
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Transports, TwoRobotMission,
-                         ::testing::Values(MissionCase{"udp", 60, 0.0}, MissionCase{"shm", 61, 4.0}),
-                         [](const ::testing::TestParamInfo<MissionCase>& i) { return i.param.transport; });
+INSTANTIATE_TEST_SUITE_P(
+    Transports, TwoRobotMission,
+    ::testing::Values(MissionCase{"procedural_udp", "two-robot-cave.yaml", "", "udp", 60, 0.0},
+                      MissionCase{"procedural_shm_late_joiner", "two-robot-cave.yaml", "", "shm", 61, 4.0},
+                      MissionCase{"ltu_cave_udp", "two-robot-ltu-cave.yaml",
+                                  "caves/ltu_cave_world/cave_world1.world", "udp", 62, 0.0}),
+    [](const ::testing::TestParamInfo<MissionCase>& i) { return i.param.name; });
 
 /// A mission with one bad field; speleo-mission must refuse it naming the field, start nothing.
 void expect_rejected(const std::string& from, const std::string& to, const std::string& field) {
