@@ -5,28 +5,15 @@
 #include <limits>
 #include <stdexcept>
 
+#include "speleo/wire/little_endian.hpp"
+
 namespace speleo::baselines {
 namespace {
 
-void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-
-void put_f32(std::vector<std::uint8_t>& out, float v) {
-  put_u32(out, std::bit_cast<std::uint32_t>(v));
-}
-
-/// Caller guarantees @p at + 4 <= bytes.size().
-std::uint32_t get_u32(std::span<const std::uint8_t> bytes, std::size_t at) {
-  std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i)
-    v |= static_cast<std::uint32_t>(bytes[at + static_cast<std::size_t>(i)]) << (8 * i);
-  return v;
-}
-
-float get_f32(std::span<const std::uint8_t> bytes, std::size_t at) {
-  return std::bit_cast<float>(get_u32(bytes, at));
-}
+using wire::get_f32;
+using wire::get_u32;
+using wire::put_f32;
+using wire::put_u32;
 
 OgDecodeResult fail(const std::string& why) {
   return OgDecodeResult{std::nullopt, "OG change set: " + why};

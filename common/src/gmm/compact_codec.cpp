@@ -13,6 +13,8 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
+#include "speleo/wire/little_endian.hpp"
+
 namespace speleo::gmm {
 namespace {
 
@@ -28,25 +30,10 @@ constexpr double kEigenFloors[] = {0.0, 1e-6, 1e-5, 1e-4};
 
 // ---- little-endian bytes -------------------------------------------------------------------------------
 
-void put_uint(std::vector<std::uint8_t>& out, std::uint64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-
-void put_f32(std::vector<std::uint8_t>& out, float v) {
-  put_uint(out, std::bit_cast<std::uint32_t>(v), 4);
-}
-
-/// Caller guarantees @p at + @p bytes <= data.size().
-std::uint64_t get_uint(std::span<const std::uint8_t> data, std::size_t at, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < bytes; ++i)
-    v |= static_cast<std::uint64_t>(data[at + static_cast<std::size_t>(i)]) << (8 * i);
-  return v;
-}
-
-float get_f32(std::span<const std::uint8_t> data, std::size_t at) {
-  return std::bit_cast<float>(static_cast<std::uint32_t>(get_uint(data, at, 4)));
-}
+using wire::get_f32;
+using wire::get_uint;
+using wire::put_f32;
+using wire::put_uint;
 
 // ---- quantisers ----------------------------------------------------------------------------------------
 
