@@ -6,13 +6,13 @@
 #include <set>
 #include <stdexcept>
 
+#include "speleo/io/yaml_fields.hpp"
 #include "speleo/sim/procedural_cave.hpp"
-#include "yaml_fields.hpp"
 
 namespace speleo::robot_agent {
 namespace {
 
-using detail::Fields;
+using io::yaml::Fields;
 
 [[nodiscard]] std::filesystem::path resolve(const std::filesystem::path& base, const std::string& p) {
   const std::filesystem::path path(p);
@@ -130,7 +130,7 @@ void RobotOptions::validate() const {
 }
 
 RobotOptions load_robot_options(const std::filesystem::path& path) {
-  const YAML::Node root = detail::load_yaml_file(path);
+  const YAML::Node root = io::yaml::load_yaml_file(path);
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"robot", "peers", "input", "camera", "gmm", "keyframes", "grid", "dds", "odometry"});

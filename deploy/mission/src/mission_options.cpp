@@ -6,12 +6,12 @@
 #include <cmath>
 #include <set>
 
-#include "yaml_fields.hpp"
+#include "speleo/io/yaml_fields.hpp"
 
 namespace speleo::mission {
 namespace {
 
-using detail::Fields;
+using io::yaml::Fields;
 
 [[nodiscard]] bool is_procedural(const std::string& spec) {
   return spec == "procedural" || spec.rfind("procedural:", 0) == 0;
@@ -64,7 +64,7 @@ void read_input(const Fields& in, const MissionOptions& m, const std::string& wo
 }  // namespace
 
 MissionOptions load_mission(const std::filesystem::path& path) {
-  const YAML::Node root = detail::load_yaml_file(path);
+  const YAML::Node root = io::yaml::load_yaml_file(path);
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"mission", "duration_s", "stop_when_settled", "stop_timeout_s", "world", "skip_missing", "dds",

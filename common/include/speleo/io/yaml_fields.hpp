@@ -1,7 +1,7 @@
 #pragma once
 /// @file yaml_fields.hpp
 /// @brief Reading typed fields out of a YAML node with errors that name the file and the field path
-/// (private to robot_agent's option loader).
+/// (shared by every YAML loader: robot options, missions; header-only, users link yaml-cpp).
 
 #include <yaml-cpp/yaml.h>
 
@@ -15,7 +15,7 @@
 #include "speleo/geometry/pose.hpp"
 #include "speleo/io/read_error.hpp"
 
-namespace speleo::robot_agent::detail {
+namespace speleo::io::yaml {
 
 /// @brief A YAML mapping and its dotted path ("grid", "peers[1]") in one file.
 class Fields {
@@ -147,4 +147,4 @@ class Fields {
   }
 }
 
-}  // namespace speleo::robot_agent::detail
+}  // namespace speleo::io::yaml
