@@ -18,12 +18,15 @@ sensors::PointCloud tunnel_points(int step = 4) {
 
 /// Points drawn from a known mixture of well-separated blobs.
 GaussianMixture blob_truth() {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<float> entry(-0.3f, 0.3f);
   std::vector<Gaussian> comps;
   for (int i = 0; i < 4; ++i) {
     Gaussian g;
     g.weight = 0.25f;
     g.mean = Eigen::Vector3f(3.0f * i, (i % 2) * 2.0f, 1.0f);
-    Eigen::Matrix3f a = Eigen::Matrix3f::Random() * 0.3f;
+    Eigen::Matrix3f a;  // entries in [-0.3, 0.3] from a seeded generator, not Eigen's global std::rand
+    for (int e = 0; e < 9; ++e) a(e / 3, e % 3) = entry(rng);
     g.cov = a * a.transpose() + Eigen::Matrix3f::Identity() * 0.01f;
     comps.push_back(g);
   }

@@ -20,7 +20,9 @@ GaussianMixture random_mixture(int k, std::uint64_t seed) {
     g.weight = 0.2f + std::abs(u(rng));
     wsum += g.weight;
     g.mean = Eigen::Vector3f(u(rng), u(rng), u(rng) + 3.0f);
-    const Eigen::Matrix3f r = Eigen::Quaternionf::UnitRandom().toRotationMatrix();
+    std::normal_distribution<float> q(0.0f, 1.0f);  // a uniformly random rotation, from this test's own rng
+    const Eigen::Matrix3f r =
+        Eigen::Quaternionf(q(rng), q(rng), q(rng), q(rng)).normalized().toRotationMatrix();
     const Eigen::Vector3f sd(s(rng), s(rng), 0.01f);
     g.cov = r * sd.cwiseProduct(sd).asDiagonal() * r.transpose();
     g.cov = 0.5f * (g.cov + g.cov.transpose()).eval();
@@ -141,10 +143,13 @@ TEST(GaussianMixture, MergeWeightsBySupportSize) {
   }
   EXPECT_TRUE(m.validate().empty()) << m.validate();
   // The merged density is the support-weighted average of the two densities.
-  const Eigen::Vector3f x(0.3f, -0.2f, 3.1f);
-  const double expected =
-      std::log(0.75 * std::exp(a.log_likelihood(x)) + 0.25 * std::exp(b.log_likelihood(x)));
-  EXPECT_NEAR(m.log_likelihood(x), expected, 1e-5);
+  std::mt19937_64 rng(13);
+  for (const Eigen::Vector3f& x : a.sample(20, rng)) {
+    const double la = std::log(0.75) + a.log_likelihood(x), lb = std::log(0.25) + b.log_likelihood(x);
+    const double hi = std::max(la, lb);
+    const double expected = hi + std::log(std::exp(la - hi) + std::exp(lb - hi));
+    EXPECT_NEAR(m.log_likelihood(x), expected, 1e-5 * std::max(1.0, std::abs(expected)));
+  }
 }
 
 TEST(GaussianMixture, ValidateNamesTheBrokenComponent) {
