@@ -2,14 +2,15 @@
 /// @file em_fit.hpp
 /// @brief Fitting a GMM with full covariances to a point cloud by expectation–maximisation.
 ///
-/// fit_gmm() is the fast fitter used on robots: it bins the points into voxel cells (sufficient
-/// statistics, see detail/point_cells.hpp), seeds with greedy k-means++ and a few Lloyd iterations on
-/// the cells (detail/em_seeding.hpp), and runs over-relaxed EM in single precision over the cells, each
-/// cell evaluated only against the components within reach of it (detail/em_estep.hpp), with truncated
-/// responsibilities (a point only
-/// updates components whose weighted density is within `truncation_nats` of its best component; the rest
-/// would receive less than e^-truncation_nats of it). reference_em.hpp holds the straightforward
-/// double-precision EM it is measured against.
+/// fit_gmm() is the fast fitter used on robots:
+/// - it bins the points into voxel cells of sufficient statistics (detail/point_cells.hpp), so every
+///   point counts but EM runs on ~14,000 cells instead of every point;
+/// - it seeds with greedy k-means++ and Lloyd iterations on a sample of the cells (detail/em_seeding.hpp);
+/// - it runs adaptive over-relaxed EM in single precision, each cell scored only against the components
+///   within reach of it (detail/em_estep.hpp), responsibilities truncated below e^-truncation_nats of
+///   the cell's best component.
+/// reference_em.hpp holds the straightforward double-precision EM it is measured against
+/// (docs/benchmarks.md: speleo-bench gmm).
 
 #include <cstdint>
 #include <memory>
@@ -23,7 +24,7 @@ namespace speleo::gmm {
 struct EmOptions {
   int components = 100;  ///< K
   /// EM iteration cap. Fits usually converge in 30-45 iterations; a time-boxed robot can cap it
-  /// lower (25 keeps a 320x240 frame near 15-20 ms at some cost in likelihood; docs/benchmarks.md).
+  /// lower (25: ~19 ms instead of ~27 ms for a 320x240 frame, 0.03 nats/point lower; docs/benchmarks.md).
   int max_iterations = 60;
   /// Converged when two consecutive iterations each gain less than this (nats/point).
   double tolerance = 1e-3;
@@ -48,7 +49,7 @@ struct EmOptions {
   bool overrelaxation = true;
   double overrelaxation_growth = 1.5;
   double overrelaxation_max = 3.0;
-  std::uint64_t seed = 1;  ///< subsampling and seeding
+  std::uint64_t seed = 1;  ///< seeding (the same seed and input give the same mixture)
 
   /// @throws std::invalid_argument naming the field that is out of range.
   void validate() const;
