@@ -51,12 +51,6 @@ void check_fit_input(const sensors::PointCloud& points, const EmOptions& options
 
 std::vector<Eigen::Vector3d> kmeans_plus_plus(const std::vector<Eigen::Vector3d>& points, int k, int trials,
                                               std::mt19937_64& rng) {
-  return weighted_kmeans_plus_plus(points, std::vector<double>(points.size(), 1.0), k, trials, rng);
-}
-
-std::vector<Eigen::Vector3d> weighted_kmeans_plus_plus(const std::vector<Eigen::Vector3d>& points,
-                                                       const std::vector<double>& weights, int k, int trials,
-                                                       std::mt19937_64& rng) {
   std::vector<Eigen::Vector3d> centres;
   centres.reserve(static_cast<std::size_t>(k));
   std::uniform_int_distribution<std::size_t> uniform(0, points.size() - 1);
@@ -64,7 +58,7 @@ std::vector<Eigen::Vector3d> weighted_kmeans_plus_plus(const std::vector<Eigen::
   std::vector<double> d2(points.size());
   double potential = 0.0;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    potential += d2[i] = weights[i] * (points[i] - centres[0]).squaredNorm();
+    potential += d2[i] = (points[i] - centres[0]).squaredNorm();
   }
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::vector<double> trial_d2(points.size()), best_d2(points.size());
@@ -82,8 +76,7 @@ std::vector<Eigen::Vector3d> weighted_kmeans_plus_plus(const std::vector<Eigen::
       }
       double trial_potential = 0.0;
       for (std::size_t i = 0; i < points.size(); ++i) {
-        trial_potential += trial_d2[i] =
-            std::min(d2[i], weights[i] * (points[i] - points[pick]).squaredNorm());
+        trial_potential += trial_d2[i] = std::min(d2[i], (points[i] - points[pick]).squaredNorm());
       }
       if (trial_potential < best_potential) {
         best_potential = trial_potential, best_pick = pick;

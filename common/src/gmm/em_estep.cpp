@@ -6,12 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
-// The hot kernel is compiled twice, for AVX2 and for the baseline, and the loader picks one at start-up.
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define SPELEO_HOT_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SPELEO_HOT_CLONES
-#endif
+#include "speleo/gmm/detail/hot_clones.hpp"
 
 namespace speleo::gmm::detail {
 namespace {

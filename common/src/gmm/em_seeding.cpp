@@ -5,12 +5,7 @@
 #include <numeric>
 
 #include "speleo/gmm/detail/em_common.hpp"
-
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define SPELEO_HOT_CLONES __attribute__((target_clones("avx2", "default")))
-#else
-#define SPELEO_HOT_CLONES
-#endif
+#include "speleo/gmm/detail/hot_clones.hpp"
 
 namespace speleo::gmm::detail {
 namespace {

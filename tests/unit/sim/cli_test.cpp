@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 
+#include "brute_force_ray.hpp"
 #include "speleo/io/png_depth.hpp"
 #include "speleo/sim/depth_camera.hpp"
 #include "speleo/sim/mesh_loader.hpp"
@@ -19,6 +20,8 @@
 namespace speleo::sim {
 namespace {
 
+using oracle::brute_force;
+
 const std::string kSmallCave = "procedural:seed=2,length=40,branches=0,chambers=0";
 
 std::string sim_binary() {
@@ -28,26 +31,6 @@ std::string sim_binary() {
 test::CommandResult sim(std::vector<std::string> args) {
   args.insert(args.begin(), sim_binary());
   return test::run_command(args);
-}
-
-std::optional<double> brute_force(const TriangleMesh& mesh, const Eigen::Vector3d& o,
-                                  const Eigen::Vector3d& d) {
-  std::optional<double> best;
-  for (std::size_t i = 0; i < mesh.triangle_count(); ++i) {
-    const Eigen::Vector3d a = mesh.corner(i, 0), e1 = mesh.corner(i, 1) - a, e2 = mesh.corner(i, 2) - a;
-    const Eigen::Vector3d p = d.cross(e2);
-    const double det = e1.dot(p);
-    if (std::abs(det) < 1e-14) continue;
-    const Eigen::Vector3d s = o - a;
-    const double u = s.dot(p) / det;
-    if (u < 0.0 || u > 1.0) continue;
-    const Eigen::Vector3d q = s.cross(e1);
-    const double v = d.dot(q) / det;
-    if (v < 0.0 || u + v > 1.0) continue;
-    const double t = e2.dot(q) / det;
-    if (t > 0.0 && (!best || t < *best)) best = t;
-  }
-  return best;
 }
 
 /// Rendered PNG pixels vs the brute-force oracle, within 1 mm plus the PNG's rounding.

@@ -17,10 +17,6 @@ namespace speleo::gmm::detail {
 /// far, and the one that lowers the total squared distance most is kept (trials = 1: plain k-means++).
 [[nodiscard]] std::vector<Eigen::Vector3d> kmeans_plus_plus(const std::vector<Eigen::Vector3d>& points, int k,
                                                             int trials, std::mt19937_64& rng);
-/// The same with a weight per point (a point of weight w counts as w coincident points).
-[[nodiscard]] std::vector<Eigen::Vector3d> weighted_kmeans_plus_plus(
-    const std::vector<Eigen::Vector3d>& points, const std::vector<double>& weights, int k, int trials,
-    std::mt19937_64& rng);
 
 /// Zeroth, first and second moments of the points a component is responsible for.
 struct Moments {
