@@ -183,7 +183,8 @@
     </data_reader>
 
     <!-- ===================================================================================================
-         MAP CHANGE SETS (speleo/og_changes, speleo/octomap_changes): the baselines' map updates. They must
+         MAP CHANGE SETS (speleo/og_changes, speleo/octomap_changes) and MAP PRODUCTS (speleo/map_products,
+         mothership -> relay): the baselines' map updates, and what the relay is offered. They must
          travel under the same guarantees as keyframes (RELIABLE, TRANSIENT_LOCAL, KEEP_ALL) or the
          comparison is unfair. Chunks are bounded (< 60 KB, see speleo.idl) so none is fragmented beyond one
          datagram; 16384 chunks of history per writer (one instance).

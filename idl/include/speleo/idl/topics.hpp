@@ -13,7 +13,7 @@ namespace speleo::idl {
 
 /// The IDL contract's version (speleo.idl's IDL_VERSION, repeated so code that does not include the
 /// generated header can log it; a static_assert in topics.cpp keeps the two equal).
-inline constexpr std::uint32_t kIdlVersion = 1;
+inline constexpr std::uint32_t kIdlVersion = 2;
 
 /// @brief One topic: its name on the wire, the type name its TypeSupport registers, and the names of the
 /// writer and reader QoS profiles in speleo_qos.xml.
@@ -37,8 +37,11 @@ inline constexpr TopicInfo kOgChangeSets{"speleo/og_changes", "speleo::OgChangeS
 inline constexpr TopicInfo kOctomapChangeSets{"speleo/octomap_changes", "speleo::OctomapChangeSet",
                                               "speleo_map_change_writer", "speleo_map_change_reader"};
 
+inline constexpr TopicInfo kMapProducts{"speleo/map_products", "speleo::MapProduct",
+                                        "speleo_map_change_writer", "speleo_map_change_reader"};
+
 /// Every topic, for tools that list or check them.
-inline constexpr std::array<TopicInfo, 6> kAllTopics{kKeyframes,   kOdometry,     kTrajectories,
-                                                     kRobotStatus, kOgChangeSets, kOctomapChangeSets};
+inline constexpr std::array<TopicInfo, 7> kAllTopics{
+    kKeyframes, kOdometry, kTrajectories, kRobotStatus, kOgChangeSets, kOctomapChangeSets, kMapProducts};
 
 }  // namespace speleo::idl
