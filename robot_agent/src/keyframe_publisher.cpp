@@ -44,7 +44,7 @@ KeyframePublisher::~KeyframePublisher() {
 }
 
 bool KeyframePublisher::publish(const gmm::KeyframeGmm& kf) {
-  const speleo::Keyframe msg = to_message(kf, {options_.robot_id, next_sequence_, 0}, options_.encoding);
+  const speleo::Keyframe msg = idl::to_message(kf, {options_.robot_id, next_sequence_, 0}, options_.encoding);
   return publish_message(msg);
 }
 

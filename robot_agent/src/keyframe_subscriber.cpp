@@ -74,7 +74,7 @@ void KeyframeSubscriber::take_all(DataReader& reader) {
       continue;
     }
     account(msg);
-    KeyframeCheck check = from_message(msg, options_.limits);
+    idl::KeyframeCheck check = idl::from_message(msg, options_.limits);
     {
       const std::lock_guard lock(mutex_);
       if (check) {

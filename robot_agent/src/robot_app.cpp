@@ -124,16 +124,16 @@ RobotApp::RobotApp(RobotOptions options)
   so.ignore_robot_id = options_.robot_id;
   keyframes_in_ = std::make_unique<KeyframeSubscriber>(
       *participant_, so,
-      [this](const ReceivedKeyframe& kf, const speleo::Keyframe&) { on_peer_keyframe(kf); });
-  odometry_out_ = std::make_unique<TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>>(*participant_,
-                                                                                              idl::kOdometry);
-  odometry_in_ = std::make_unique<TopicReader<speleo::Odometry, speleo::OdometryPubSubType>>(
+      [this](const idl::ReceivedKeyframe& kf, const speleo::Keyframe&) { on_peer_keyframe(kf); });
+  odometry_out_ = std::make_unique<qos::TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>>(
+      *participant_, idl::kOdometry);
+  odometry_in_ = std::make_unique<qos::TopicReader<speleo::Odometry, speleo::OdometryPubSubType>>(
       *participant_, idl::kOdometry, [this](const speleo::Odometry& m) {
         if (m.robot_id() != options_.robot_id) ++odometry_received_;
       });
-  status_out_ = std::make_unique<TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
+  status_out_ = std::make_unique<qos::TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
       *participant_, idl::kRobotStatus);
-  status_in_ = std::make_unique<TopicReader<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
+  status_in_ = std::make_unique<qos::TopicReader<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
       *participant_, idl::kRobotStatus, [this](const speleo::RobotStatus& s) { on_peer_status(s); });
 }
 
@@ -258,7 +258,7 @@ void RobotApp::add_keyframe(const gmm::KeyframeGmm& kf_own_frame, bool own,
   (own ? own_update_ms_ : peer_update_ms_).push_back(ms_since(t0));
 }
 
-void RobotApp::on_peer_keyframe(const ReceivedKeyframe& kf) {
+void RobotApp::on_peer_keyframe(const idl::ReceivedKeyframe& kf) {
   {
     const std::lock_guard lock(queue_mutex_);
     queue_.push_back({kf, Clock::now()});
@@ -413,8 +413,8 @@ std::string RobotApp::stats_json() const {
     }
   }
   json rejected = json::object();
-  for (std::size_t i = 1; i < kKeyframeRejectionCount; ++i) {
-    rejected[std::string(to_string(static_cast<KeyframeRejection>(i)))] = rs.rejected_by_reason[i];
+  for (std::size_t i = 1; i < idl::kKeyframeRejectionCount; ++i) {
+    rejected[std::string(to_string(static_cast<idl::KeyframeRejection>(i)))] = rs.rejected_by_reason[i];
   }
   const auto counts = grid_.counts();
   json j = {

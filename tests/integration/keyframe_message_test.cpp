@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "speleo/gmm/compact_codec.hpp"
-#include "speleo/robot_agent/keyframe_message.hpp"
+#include "speleo/idl/keyframe_message.hpp"
 
 namespace speleo::robot_agent {
 namespace {
@@ -24,13 +24,13 @@ gmm::KeyframeGmm small_keyframe() {
 
 TEST(KeyframeMessage, RoundTripKeepsEveryFloatAndTheHeader) {
   const gmm::KeyframeGmm kf = small_keyframe();
-  const speleo::Keyframe msg = to_message(kf, {7, 42, 1000});
+  const speleo::Keyframe msg = idl::to_message(kf, {7, 42, 1000});
   EXPECT_EQ(msg.robot_id(), 7u);
   EXPECT_EQ(msg.sequence_number(), 42u);
   EXPECT_EQ(msg.stamp_ns(), 1000u);
   EXPECT_EQ(msg.support(), 1234u);
   EXPECT_TRUE(msg.compact().empty());
-  const KeyframeCheck check = from_message(msg);
+  const idl::KeyframeCheck check = idl::from_message(msg);
   ASSERT_TRUE(check) << check.error;
   const gmm::GaussianMixture& back = check.value->keyframe.mixture;
   ASSERT_EQ(back.size(), kf.mixture.size());
@@ -47,81 +47,81 @@ TEST(KeyframeMessage, RoundTripKeepsEveryFloatAndTheHeader) {
 
 TEST(KeyframeMessage, CompactOnlyMessageIsDecodedFromItsBytes) {
   const speleo::Keyframe msg =
-      to_message(small_keyframe(), {1, 0, 0}, {.components = false, .compact = true});
+      idl::to_message(small_keyframe(), {1, 0, 0}, {.components = false, .compact = true});
   EXPECT_TRUE(msg.components().empty());
   EXPECT_EQ(msg.compact().size(), gmm::encoded_size_bytes(3));
-  const KeyframeCheck check = from_message(msg);
+  const idl::KeyframeCheck check = idl::from_message(msg);
   ASSERT_TRUE(check) << check.error;
   EXPECT_TRUE(check.value->from_compact);
   EXPECT_EQ(check.value->keyframe.mixture.size(), 3u);
 }
 
 TEST(KeyframeMessage, NanInAMeanIsRejectedAsNonFinite) {
-  speleo::Keyframe msg = to_message(small_keyframe(), {1, 0, 0});
+  speleo::Keyframe msg = idl::to_message(small_keyframe(), {1, 0, 0});
   msg.components()[1].mean()[2] = std::numeric_limits<float>::quiet_NaN();
-  const KeyframeCheck check = from_message(msg);
+  const idl::KeyframeCheck check = idl::from_message(msg);
   EXPECT_FALSE(check);
-  EXPECT_EQ(check.reason, KeyframeRejection::kNonFinite);
+  EXPECT_EQ(check.reason, idl::KeyframeRejection::kNonFinite);
 }
 
 TEST(KeyframeMessage, NanInThePoseIsRejectedAsNonFinite) {
-  speleo::Keyframe msg = to_message(small_keyframe(), {1, 0, 0});
+  speleo::Keyframe msg = idl::to_message(small_keyframe(), {1, 0, 0});
   msg.sensor_pose()[4] = std::numeric_limits<float>::infinity();
-  EXPECT_EQ(from_message(msg).reason, KeyframeRejection::kNonFinite);
+  EXPECT_EQ(idl::from_message(msg).reason, idl::KeyframeRejection::kNonFinite);
 }
 
 TEST(KeyframeMessage, CovarianceThatIsNotPositiveDefiniteIsRejected) {
-  speleo::Keyframe msg = to_message(small_keyframe(), {1, 0, 0});
+  speleo::Keyframe msg = idl::to_message(small_keyframe(), {1, 0, 0});
   msg.components()[0].cov() = {1.0f, 2.0f, 0.0f, 1.0f, 0.0f, 1.0f};  // xy = 2 > sqrt(xx yy)
-  const KeyframeCheck check = from_message(msg);
-  EXPECT_EQ(check.reason, KeyframeRejection::kNotPositiveDefinite) << check.error;
+  const idl::KeyframeCheck check = idl::from_message(msg);
+  EXPECT_EQ(check.reason, idl::KeyframeRejection::kNotPositiveDefinite) << check.error;
 }
 
 TEST(KeyframeMessage, WeightsNotSummingToOneAreRejected) {
-  speleo::Keyframe msg = to_message(small_keyframe(), {1, 0, 0});
+  speleo::Keyframe msg = idl::to_message(small_keyframe(), {1, 0, 0});
   msg.components()[0].weight(0.6f);
-  EXPECT_EQ(from_message(msg).reason, KeyframeRejection::kBadWeights);
+  EXPECT_EQ(idl::from_message(msg).reason, idl::KeyframeRejection::kBadWeights);
 }
 
 TEST(KeyframeMessage, NegativeWeightIsRejected) {
-  speleo::Keyframe msg = to_message(small_keyframe(), {1, 0, 0});
+  speleo::Keyframe msg = idl::to_message(small_keyframe(), {1, 0, 0});
   msg.components()[0].weight(-0.5f);
   msg.components()[1].weight(1.25f);
   msg.components()[2].weight(0.25f);
-  EXPECT_EQ(from_message(msg).reason, KeyframeRejection::kBadWeights);
+  EXPECT_EQ(idl::from_message(msg).reason, idl::KeyframeRejection::kBadWeights);
 }
 
 TEST(KeyframeMessage, MoreComponentsThanTheCapAreRejected) {
-  const speleo::Keyframe msg = to_message(small_keyframe(), {1, 0, 0});
-  const KeyframeCheck check = from_message(msg, {.max_components = 2});
-  EXPECT_EQ(check.reason, KeyframeRejection::kTooManyComponents);
+  const speleo::Keyframe msg = idl::to_message(small_keyframe(), {1, 0, 0});
+  const idl::KeyframeCheck check = idl::from_message(msg, {.max_components = 2});
+  EXPECT_EQ(check.reason, idl::KeyframeRejection::kTooManyComponents);
   EXPECT_NE(check.error.find("cap 2"), std::string::npos) << check.error;
 }
 
 TEST(KeyframeMessage, EmptyMessageAndZeroSupportAreRejected) {
   speleo::Keyframe empty;
-  EXPECT_EQ(from_message(empty).reason, KeyframeRejection::kEmpty);
-  speleo::Keyframe msg = to_message(small_keyframe(), {1, 0, 0});
+  EXPECT_EQ(idl::from_message(empty).reason, idl::KeyframeRejection::kEmpty);
+  speleo::Keyframe msg = idl::to_message(small_keyframe(), {1, 0, 0});
   msg.support(0);
-  EXPECT_EQ(from_message(msg).reason, KeyframeRejection::kEmpty);
+  EXPECT_EQ(idl::from_message(msg).reason, idl::KeyframeRejection::kEmpty);
 }
 
 TEST(KeyframeMessage, CorruptCompactBytesAreRejectedEvenBesideGoodComponents) {
-  speleo::Keyframe msg = to_message(small_keyframe(), {1, 0, 0}, {.components = true, .compact = true});
+  speleo::Keyframe msg = idl::to_message(small_keyframe(), {1, 0, 0}, {.components = true, .compact = true});
   msg.compact()[0] = 'X';  // magic
-  EXPECT_EQ(from_message(msg).reason, KeyframeRejection::kBadCompact);
+  EXPECT_EQ(idl::from_message(msg).reason, idl::KeyframeRejection::kBadCompact);
 }
 
 TEST(KeyframeMessage, SenderRefusesAnEmptyMixtureAndAnEmptyEncoding) {
-  EXPECT_THROW((void)to_message({}, {1, 0, 0}), std::invalid_argument);
-  EXPECT_THROW((void)to_message(small_keyframe(), {1, 0, 0}, {.components = false, .compact = false}),
+  EXPECT_THROW((void)idl::to_message({}, {1, 0, 0}), std::invalid_argument);
+  EXPECT_THROW((void)idl::to_message(small_keyframe(), {1, 0, 0}, {.components = false, .compact = false}),
                std::invalid_argument);
 }
 
 TEST(KeyframeMessage, EveryRejectionReasonHasAStableName) {
-  EXPECT_EQ(to_string(KeyframeRejection::kNonFinite), "non_finite");
-  for (std::size_t i = 0; i < kKeyframeRejectionCount; ++i)
-    EXPECT_NE(to_string(static_cast<KeyframeRejection>(i)), "unknown");
+  EXPECT_EQ(to_string(idl::KeyframeRejection::kNonFinite), "non_finite");
+  for (std::size_t i = 0; i < idl::kKeyframeRejectionCount; ++i)
+    EXPECT_NE(to_string(static_cast<idl::KeyframeRejection>(i)), "unknown");
 }
 
 }  // namespace

@@ -40,7 +40,7 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
       std::this_thread::sleep_until(next);  // pacing the publisher, not waiting for luck
       next += period;
     }
-    const speleo::Keyframe msg = robot_agent::to_message(
+    const speleo::Keyframe msg = idl::to_message(
         keyframes[i], {o.common.robot_id, publisher.next_sequence_number(), now_ns()}, popt.encoding);
     if (publisher.publish_message(msg) && dump.is_open()) append_dump_line(dump, msg);
   }
@@ -63,7 +63,7 @@ int receive_keyframes(const ReceiveKeyframesOptions& o) {
   std::vector<double> latencies_ms;
   std::ofstream dump;
   if (!o.dump.empty()) dump.open(o.dump, std::ios::trunc);
-  const auto handler = [&](const robot_agent::ReceivedKeyframe& kf, const speleo::Keyframe& raw) {
+  const auto handler = [&](const idl::ReceivedKeyframe& kf, const speleo::Keyframe& raw) {
     const double latency_ms =
         static_cast<double>(static_cast<std::int64_t>(now_ns() - kf.header.stamp_ns)) / 1e6;
     const std::lock_guard lock(mutex);

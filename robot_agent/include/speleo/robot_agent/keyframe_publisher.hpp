@@ -9,15 +9,15 @@
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 
+#include "speleo/idl/keyframe_message.hpp"
 #include "speleo/qos/event_counters.hpp"
 #include "speleo/qos/participant.hpp"
-#include "speleo/robot_agent/keyframe_message.hpp"
 
 namespace speleo::robot_agent {
 
 struct KeyframePublisherOptions {
   std::uint32_t robot_id = 0;
-  KeyframeEncoding encoding;
+  idl::KeyframeEncoding encoding;
   /// Publish through the participant's link-budget flow controller (asynchronously). Requires the
   /// participant's options to carry a link budget.
   bool use_link_budget = false;

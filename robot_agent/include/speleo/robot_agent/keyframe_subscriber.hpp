@@ -15,14 +15,14 @@
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 
+#include "speleo/idl/keyframe_message.hpp"
 #include "speleo/qos/event_counters.hpp"
 #include "speleo/qos/participant.hpp"
-#include "speleo/robot_agent/keyframe_message.hpp"
 
 namespace speleo::robot_agent {
 
 struct KeyframeSubscriberOptions {
-  KeyframeLimits limits;
+  idl::KeyframeLimits limits;
   /// Samples from this robot (normally the receiver's own id) are ignored.
   std::optional<std::uint32_t> ignore_robot_id;
 };
@@ -42,7 +42,7 @@ struct KeyframeSubscriberStats {
   std::uint64_t rejected = 0;
   std::uint64_t sequence_gaps = 0;  ///< sum over robots
   std::uint64_t ignored_own = 0;
-  std::array<std::uint64_t, kKeyframeRejectionCount> rejected_by_reason{};
+  std::array<std::uint64_t, idl::kKeyframeRejectionCount> rejected_by_reason{};
   std::map<std::uint32_t, PeerSequence> peers;
   qos::ReaderEvents events;
 };
@@ -51,7 +51,7 @@ struct KeyframeSubscriberStats {
 /// The callback runs on a DDS thread, once per accepted keyframe, with the raw message too.
 class KeyframeSubscriber {
  public:
-  using Handler = std::function<void(const ReceivedKeyframe&, const speleo::Keyframe& raw)>;
+  using Handler = std::function<void(const idl::ReceivedKeyframe&, const speleo::Keyframe& raw)>;
 
   /// @throws std::runtime_error when an entity cannot be created.
   KeyframeSubscriber(qos::Participant& participant, const KeyframeSubscriberOptions& options,

@@ -31,11 +31,11 @@
 #include "speleo/idl/speleoPubSubTypes.h"
 #include "speleo/occupancy/occupancy_grid.hpp"
 #include "speleo/qos/participant.hpp"
+#include "speleo/qos/topic_endpoints.hpp"
 #include "speleo/robot_agent/frame_source.hpp"
 #include "speleo/robot_agent/keyframe_publisher.hpp"
 #include "speleo/robot_agent/keyframe_subscriber.hpp"
 #include "speleo/robot_agent/robot_options.hpp"
-#include "speleo/robot_agent/topic_endpoints.hpp"
 #include "speleo/sensors/keyframe_selector.hpp"
 
 namespace speleo::robot_agent {
@@ -74,7 +74,7 @@ class RobotApp {
 
  private:
   struct PeerKeyframe {
-    ReceivedKeyframe keyframe;
+    idl::ReceivedKeyframe keyframe;
     std::chrono::steady_clock::time_point received_at;
   };
 
@@ -82,7 +82,7 @@ class RobotApp {
   void add_keyframe(const gmm::KeyframeGmm& kf_own_frame, bool own, const geometry::Pose& to_own_frame,
                     const gmm::KeyframeGmm& kf_source_frame);
   void drain_peer_keyframes();
-  void on_peer_keyframe(const ReceivedKeyframe& kf);
+  void on_peer_keyframe(const idl::ReceivedKeyframe& kf);
   void on_peer_status(const speleo::RobotStatus& status);
   void publish_status();
   void odometry_loop();
@@ -130,10 +130,10 @@ class RobotApp {
   std::unique_ptr<qos::Participant> participant_;
   std::unique_ptr<KeyframePublisher> keyframes_out_;
   std::unique_ptr<KeyframeSubscriber> keyframes_in_;
-  std::unique_ptr<TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>> odometry_out_;
-  std::unique_ptr<TopicReader<speleo::Odometry, speleo::OdometryPubSubType>> odometry_in_;
-  std::unique_ptr<TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_out_;
-  std::unique_ptr<TopicReader<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_in_;
+  std::unique_ptr<qos::TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>> odometry_out_;
+  std::unique_ptr<qos::TopicReader<speleo::Odometry, speleo::OdometryPubSubType>> odometry_in_;
+  std::unique_ptr<qos::TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_out_;
+  std::unique_ptr<qos::TopicReader<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_in_;
   std::thread odometry_thread_;
 };
 

@@ -13,7 +13,7 @@
 #include "speleo/gmm/keyframe.hpp"
 #include "speleo/idl/speleo.h"
 
-namespace speleo::robot_agent {
+namespace speleo::idl {
 
 /// @brief What goes into a keyframe message besides the mixture.
 struct KeyframeHeader {
@@ -78,4 +78,4 @@ struct KeyframeCheck {
 /// the full components are used and the compact bytes must still decode.
 [[nodiscard]] KeyframeCheck from_message(const speleo::Keyframe& msg, const KeyframeLimits& limits = {});
 
-}  // namespace speleo::robot_agent
+}  // namespace speleo::idl

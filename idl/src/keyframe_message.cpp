@@ -1,7 +1,7 @@
 /// @file keyframe_message.cpp
 /// @brief KeyframeGmm <-> speleo::Keyframe, and the checks a receiver runs on untrusted samples.
 
-#include "speleo/robot_agent/keyframe_message.hpp"
+#include "speleo/idl/keyframe_message.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -11,7 +11,7 @@
 
 #include "speleo/gmm/compact_codec.hpp"
 
-namespace speleo::robot_agent {
+namespace speleo::idl {
 namespace {
 
 [[nodiscard]] std::uint64_t now_ns() {
@@ -167,4 +167,4 @@ KeyframeCheck from_message(const speleo::Keyframe& msg, const KeyframeLimits& li
   return ok;
 }
 
-}  // namespace speleo::robot_agent
+}  // namespace speleo::idl

@@ -17,22 +17,21 @@
 #include "speleo/qos/event_counters.hpp"
 #include "speleo/qos/participant.hpp"
 
-namespace speleo::robot_agent {
+namespace speleo::qos {
 
 /// @brief Publisher -> DataWriter for messages of type @p Msg (TypeSupport @p PubSubType) on @p info's
 /// topic with its writer profile. Throws when an entity is refused; deletes them in the destructor.
 template <typename Msg, typename PubSubType>
 class TopicWriter {
  public:
-  TopicWriter(qos::Participant& participant, const idl::TopicInfo& info) : participant_(participant) {
+  TopicWriter(Participant& participant, const idl::TopicInfo& info) : participant_(participant) {
     auto& dp = participant_.get();
     eprosima::fastdds::dds::Topic& topic =
         participant_.topic(std::string(info.topic), eprosima::fastdds::dds::TypeSupport(new PubSubType()));
     publisher_ = dp.create_publisher(eprosima::fastdds::dds::PUBLISHER_QOS_DEFAULT);
     if (publisher_ == nullptr)
       throw std::runtime_error(std::string(info.topic) + ": could not create the publisher");
-    writer_ =
-        publisher_->create_datawriter(&topic, qos::writer_qos(*publisher_, info.writer_profile), &listener_);
+    writer_ = publisher_->create_datawriter(&topic, writer_qos(*publisher_, info.writer_profile), &listener_);
     if (writer_ == nullptr) {
       dp.delete_publisher(publisher_);
       throw std::runtime_error(std::string(info.topic) + ": could not create the data writer");
@@ -47,11 +46,11 @@ class TopicWriter {
 
   /// Writes @p msg; false when DDS refuses.
   [[nodiscard]] bool write(const Msg& msg) { return writer_->write(const_cast<Msg*>(&msg)); }
-  [[nodiscard]] const qos::CountingWriterListener& listener() const { return listener_; }
+  [[nodiscard]] const CountingWriterListener& listener() const { return listener_; }
 
  private:
-  qos::Participant& participant_;
-  qos::CountingWriterListener listener_;  // must outlive the writer
+  Participant& participant_;
+  CountingWriterListener listener_;  // must outlive the writer
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
   eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
 };
@@ -63,7 +62,7 @@ class TopicReader {
  public:
   using Handler = std::function<void(const Msg&)>;
 
-  TopicReader(qos::Participant& participant, const idl::TopicInfo& info, Handler handler)
+  TopicReader(Participant& participant, const idl::TopicInfo& info, Handler handler)
       : participant_(participant), listener_(std::move(handler)) {
     auto& dp = participant_.get();
     eprosima::fastdds::dds::Topic& topic =
@@ -71,8 +70,8 @@ class TopicReader {
     subscriber_ = dp.create_subscriber(eprosima::fastdds::dds::SUBSCRIBER_QOS_DEFAULT);
     if (subscriber_ == nullptr)
       throw std::runtime_error(std::string(info.topic) + ": could not create the subscriber");
-    reader_ = subscriber_->create_datareader(&topic, qos::reader_qos(*subscriber_, info.reader_profile),
-                                             &listener_);
+    reader_ =
+        subscriber_->create_datareader(&topic, reader_qos(*subscriber_, info.reader_profile), &listener_);
     if (reader_ == nullptr) {
       dp.delete_subscriber(subscriber_);
       throw std::runtime_error(std::string(info.topic) + ": could not create the data reader");
@@ -85,10 +84,10 @@ class TopicReader {
   TopicReader(const TopicReader&) = delete;
   TopicReader& operator=(const TopicReader&) = delete;
 
-  [[nodiscard]] qos::ReaderEvents events() const { return listener_.events(); }
+  [[nodiscard]] ReaderEvents events() const { return listener_.events(); }
 
  private:
-  class Listener : public qos::CountingReaderListener {
+  class Listener : public CountingReaderListener {
    public:
     explicit Listener(Handler handler) : handler_(std::move(handler)) {}
     void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
@@ -103,10 +102,10 @@ class TopicReader {
     Handler handler_;
   };
 
-  qos::Participant& participant_;
+  Participant& participant_;
   Listener listener_;  // must outlive the reader
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
 };
 
-}  // namespace speleo::robot_agent
+}  // namespace speleo::qos
