@@ -41,6 +41,8 @@ find_package(fastrtps 2.9 REQUIRED)
 add_subdirectory(idl)
 add_subdirectory(qos)
 add_subdirectory(robot_agent)
+add_subdirectory(mothership)
+add_subdirectory(relay)
 
 # One-machine launcher (speleo-mission): starts a mission's processes (issue 4).
 add_subdirectory(deploy/mission)

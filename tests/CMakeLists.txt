@@ -60,3 +60,7 @@ speleo_test_suite(unit/baselines LIBS speleo::baselines speleo::io nlohmann_json
 if(TARGET test_unit_baselines)
   add_dependencies(test_unit_baselines speleo-bench)
 endif()
+
+# Services (issues 5 and 6): each its own test executable, so each builds and runs on its own.
+add_subdirectory(mothership)
+add_subdirectory(relay)

@@ -1,0 +1,1 @@
+# mothership/: speleo-mothership (issue 5). Filled in by the mothership work.
