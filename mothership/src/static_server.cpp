@@ -108,6 +108,20 @@ bool send_file(int fd, const fs::path& file, bool head_only) {
   return ok;
 }
 
+/// Half-closes and reads what the client still sends (briefly), so that closing with unread request bytes
+/// (a refused oversized request) does not reset the connection before the client has read the answer.
+void linger_close(int fd) {
+  ::shutdown(fd, SHUT_WR);
+  timeval tv{0, 200 * 1000};
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+  std::array<char, 4096> sink{};
+  for (std::size_t total = 0; total < 256 * 1024;) {
+    const ssize_t n = ::recv(fd, sink.data(), sink.size(), 0);
+    if (n <= 0) return;
+    total += static_cast<std::size_t>(n);
+  }
+}
+
 /// True when @p inner is @p root or lies below it (both canonical).
 bool is_within(const fs::path& root, const fs::path& inner) {
   auto r = root.begin();
@@ -307,7 +321,10 @@ void StaticServer::worker_loop() {
       const std::lock_guard lock(clients_mutex_);
       clients_.insert(fd);
     }
-    if (!stopping_.load()) handle_connection(fd);
+    if (!stopping_.load()) {
+      handle_connection(fd);
+      linger_close(fd);
+    }
     {
       const std::lock_guard lock(clients_mutex_);
       clients_.erase(fd);
