@@ -62,6 +62,7 @@ function renderRobots() {
     points.textContent = formatInteger(kept);
   }
   view.setTrajectories(state.trajectories, palette);
+  view.renderNow();
 }
 
 const MOTHERSHIP_FILES = ['summary.json', 'robots.csv', 'trajectories.csv', 'map.ply'];

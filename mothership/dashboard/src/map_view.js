@@ -22,6 +22,7 @@ export class MapView {
     this.scene.add(this.trajectories);
     this.grid = null;
     this.fitted = false;
+    this.markerRadius = 0.3;
     new ResizeObserver(() => this.resize()).observe(container);
     this.resize();
   }
@@ -35,7 +36,16 @@ export class MapView {
     this.render();
   }
 
+  /** Renders on the next animation frame (many changes in one frame cost one render). */
   render() {
+    if (this.pending) return;
+    this.pending = requestAnimationFrame(() => this.renderNow());
+  }
+
+  /** Renders at once (after new data, so the canvas shows it when the page says it is loaded). */
+  renderNow() {
+    if (this.pending) cancelAnimationFrame(this.pending);
+    this.pending = 0;
     this.renderer.render(this.scene, this.camera);
   }
 
@@ -50,6 +60,11 @@ export class MapView {
     const positions = new Float32Array(count * 3);
     const colours = new Float32Array(count * 3);
     const byRobot = p.robot ? new Map() : null;
+    // Palette colours are sRGB; THREE.Color converts them into the linear working space of the renderer.
+    const linear = (id) => {
+      const c = new THREE.Color(palette.colour(id));
+      return [c.r, c.g, c.b];
+    };
     let kept = 0;
     for (let i = 0; i < count; ++i) {
       const x = p.x[i], y = p.y[i], z = p.z[i];
@@ -58,10 +73,11 @@ export class MapView {
       let rgb;
       if (byRobot) {
         const id = p.robot[i];
-        if (!byRobot.has(id)) byRobot.set(id, palette.rgb(id));
+        if (!byRobot.has(id)) byRobot.set(id, linear(id));
         rgb = byRobot.get(id);
       } else if (p.red) {
-        rgb = [p.red[i] / 255, p.green[i] / 255, p.blue[i] / 255];
+        const c = new THREE.Color().setRGB(p.red[i] / 255, p.green[i] / 255, p.blue[i] / 255, THREE.SRGBColorSpace);
+        rgb = [c.r, c.g, c.b];
       } else {
         rgb = [0.8, 0.8, 0.8];
       }
@@ -72,7 +88,8 @@ export class MapView {
     geometry.setAttribute('position', new THREE.BufferAttribute(positions.subarray(0, kept * 3), 3));
     geometry.setAttribute('color', new THREE.BufferAttribute(colours.subarray(0, kept * 3), 3));
     geometry.computeBoundingBox();
-    const material = new THREE.PointsMaterial({ size: 0.12, vertexColors: true, sizeAttenuation: true });
+    // Fixed on-screen size: the map stays legible from any distance (the cave may be 10 m or 1 km long).
+    const material = new THREE.PointsMaterial({ size: 2.5 * this.renderer.getPixelRatio(), vertexColors: true, sizeAttenuation: false });
     this.points = new THREE.Points(geometry, material);
     this.scene.add(this.points);
     if (!this.fitted && kept > 0) this.fit(geometry.boundingBox);
@@ -91,11 +108,16 @@ export class MapView {
       if (!poses.length) continue;
       const colour = new THREE.Color(palette.colour(id));
       const geometry = new THREE.BufferGeometry().setFromPoints(poses.map((q) => new THREE.Vector3(q.x, q.y, q.z)));
-      const line = new THREE.Line(geometry, new THREE.LineBasicMaterial({ color: colour.clone().lerp(new THREE.Color(1, 1, 1), 0.35) }));
+      // Drawn over the points (no depth test): the path runs inside the cave walls the points outline.
+      const lineColour = colour.clone().lerp(new THREE.Color(1, 1, 1), 0.3);
+      const line = new THREE.Line(geometry, new THREE.LineBasicMaterial({ color: lineColour, depthTest: false, transparent: true }));
+      line.renderOrder = 1;
       line.userData.robot = id;
       this.trajectories.add(line);
       const last = poses[poses.length - 1];
-      const marker = new THREE.Mesh(new THREE.SphereGeometry(0.3, 16, 12), new THREE.MeshBasicMaterial({ color: colour }));
+      const marker = new THREE.Mesh(new THREE.SphereGeometry(this.markerRadius, 16, 12),
+        new THREE.MeshBasicMaterial({ color: colour, depthTest: false, transparent: true }));
+      marker.renderOrder = 2;
       marker.position.set(last.x, last.y, last.z);
       this.trajectories.add(marker);
     }
@@ -110,6 +132,7 @@ export class MapView {
     const size = box.getSize(new THREE.Vector3());
     const radius = Math.max(size.length() / 2, 1);
     const distance = radius / Math.sin((this.camera.fov * Math.PI) / 360);
+    this.markerRadius = Math.max(0.15, radius / 80);
     this.camera.position.copy(centre).add(new THREE.Vector3(-0.35, -0.75, 0.55).normalize().multiplyScalar(distance * 0.85));
     this.camera.near = Math.max(0.01, distance / 1000);
     this.camera.far = distance * 10;

@@ -20,13 +20,6 @@ export class Palette {
   colour(id) {
     const rank = this.ids.indexOf(Number(id));
     if (rank < 0) return '#9e9e9e';
-    const base = COLOURS[rank % COLOURS.length];
-    return base;
-  }
-
-  /** The robot's colour as [r, g, b] in 0..1. */
-  rgb(id) {
-    const hex = this.colour(id).slice(1);
-    return [0, 2, 4].map((i) => parseInt(hex.slice(i, i + 2), 16) / 255);
+    return COLOURS[rank % COLOURS.length];
   }
 }

@@ -2,7 +2,6 @@
 // series' id in a data attribute so a test can find each robot's line.
 
 const SVG = 'http://www.w3.org/2000/svg';
-const W = 480;
 const H = 210;
 const M = { left: 58, right: 12, top: 10, bottom: 34 };
 
@@ -37,7 +36,24 @@ export function compact(value) {
  * Draws `series` ([{ id, label, colour, points: [[x, y], ...] }]) into `container` (replacing what was
  * there). Options: xLabel, yLabel, yMin (default 0), step (draw as steps, for queue depths).
  */
-export function linePlot(container, series, { xLabel = 't (s)', yLabel = '', yMin = 0, step = false } = {}) {
+export function linePlot(container, series, options = {}) {
+  container.speleoPlot = [series, options];
+  resizes.observe(container);
+  draw(container, series, options);
+}
+
+// One SVG unit per CSS pixel (text keeps its size in wide and narrow plots): redrawn when resized.
+const resizes = new ResizeObserver((entries) => {
+  for (const entry of entries) {
+    const [series, options] = entry.target.speleoPlot;
+    const width = Math.round(entry.contentRect.width);
+    if (width > 0 && width !== entry.target.speleoWidth) draw(entry.target, series, options);
+  }
+});
+
+function draw(container, series, { xLabel = 't (s)', yLabel = '', yMin = 0, step = false } = {}) {
+  const W = Math.max(240, Math.round(container.clientWidth) || 480);
+  container.speleoWidth = W;
   container.replaceChildren();
   const svg = el('svg', { viewBox: `0 0 ${W} ${H}`, role: 'img', class: 'plot-svg' });
   container.appendChild(svg);
