@@ -1,1 +1,17 @@
-# Relay tests (issue 6): link model, scheduler, discrete-event vs real-time agreement, Earth station.
+# Relay tests (issue 6, label "relay"): link model, scheduler against an offline EDF oracle, accounting,
+# bad config, and (relay_dds_test.cpp) the real-time DDS mode in real processes against the discrete-event
+# mode.
+file(GLOB relay_unit_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp")
+add_executable(test_relay ${relay_unit_srcs})
+target_link_libraries(test_relay PRIVATE speleo_test_support GTest::gtest_main speleo::relay_core speleo_warnings)
+gtest_discover_tests(test_relay DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "relay" TIMEOUT 60)
+
+if(TARGET speleo-relay)
+  file(GLOB relay_dds_test_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/dds/*.cpp")
+  add_executable(test_relay_dds ${relay_dds_test_srcs} "${CMAKE_CURRENT_SOURCE_DIR}/../integration/child_process.cpp")
+  target_include_directories(test_relay_dds PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/../integration")
+  target_link_libraries(test_relay_dds PRIVATE speleo_test_support GTest::gtest_main speleo::relay_core
+                                               nlohmann_json::nlohmann_json speleo_warnings)
+  add_dependencies(test_relay_dds speleo-relay)
+  gtest_discover_tests(test_relay_dds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "relay;integration" TIMEOUT 120)
+endif()
