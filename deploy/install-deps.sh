@@ -10,7 +10,11 @@ packages=(
   libembree-dev libassimp-dev libtinyxml2-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libpng-dev zlib1g-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  chromium fonts-dejavu-core
 )
+# The dashboard (mothership/dashboard) builds with node and npm; Debian's only when none is on the PATH
+# (a NodeSource node brings its own npm, which Debian's npm package would conflict with).
+command -v npm >/dev/null || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do
