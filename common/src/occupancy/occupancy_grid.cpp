@@ -124,7 +124,8 @@ OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options) : options_(opt
   free_ = logodds(options_.free_threshold);
   const std::size_t n = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
   values_.assign(n, 0.0f);
-  batch_mark_.assign(n, kNone);
+  batch_mark_.assign(n + 1, kNone);
+  box_lo_ = dims_;
   for (int i = 0; i < 3; ++i)
     offset_[i] = lattice_.key(options_.centre[i], i) - static_cast<std::int32_t>(dims_[i] / 2);
   box_min_ = origin();
@@ -255,7 +256,54 @@ void OccupancyGrid::shift(const VoxelKey& cells) {
   box_max_ = max_corner();
 }
 
-void OccupancyGrid::trace(const Eigen::Vector3f& origin, const Eigen::Vector3f& end, bool hit) {
+void OccupancyGrid::extend_box(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+  box_lo_ = {std::min(box_lo_[0], x), std::min(box_lo_[1], y), std::min(box_lo_[2], z)};
+  box_hi_ = {std::max(box_hi_[0], x), std::max(box_hi_[1], y), std::max(box_hi_[2], z)};
+}
+
+void OccupancyGrid::add_ray(const Eigen::Vector3f& origin, const Eigen::Vector3f& end, bool origin_inside) {
+  if (origin_inside) {
+    std::uint32_t e[3];
+    bool fast = true;
+    for (int i = 0; i < 3; ++i) {
+      // Keys are within +-2^30 and so is the offset: unsigned differences are exact modulo 2^32.
+      e[i] = static_cast<std::uint32_t>(lattice_.key(end[i], i)) - static_cast<std::uint32_t>(offset_[i]);
+      fast = fast && dims_[i] >= 3 && e[i] - 1u < dims_[i] - 2u;  // 1 <= e <= dims - 2: its 3x3x3 is inside
+    }
+    if (fast) {
+      detail::RayState s;
+      if (!detail::setup_ray(lattice_, origin, end, TraversalWindow{}, s)) return;  // one voxel: no free
+      detail::PreparedRay r;
+      std::uint32_t o[3];
+      const double stride[3] = {1.0, static_cast<double>(dims_[0]),
+                                static_cast<double>(dims_[0]) * static_cast<double>(dims_[1])};
+      for (int i = 0; i < 3; ++i) {
+        o[i] = static_cast<std::uint32_t>(s.key[i]) - static_cast<std::uint32_t>(offset_[i]);
+        r.t_max[i] = s.t_max[i];
+        r.t_delta[i] = s.t_delta[i];
+        r.index_step[i] = s.step[i] * stride[i];
+      }
+      r.index = static_cast<double>(index(o[0], o[1], o[2]));
+      r.end_index = static_cast<double>(index(e[0], e[1], e[2]));
+      r.length = s.length;
+      extend_box(o[0], o[1], o[2]);
+      extend_box(e[0] - 1, e[1] - 1, e[2] - 1);
+      extend_box(e[0] + 1, e[1] + 1, e[2] + 1);
+      prepared_.push_back(r);
+      if (prepared_.size() >= 512) walk_prepared();  // keep the batch's rays in cache
+      return;
+    }
+  }
+  trace_clipped(origin, end);
+}
+
+void OccupancyGrid::walk_prepared() {
+  detail::walk_rays(prepared_, batch_mark_.data(), static_cast<std::uint32_t>(values_.size()), kFree,
+                    kernel_);
+  prepared_.clear();
+}
+
+void OccupancyGrid::trace_clipped(const Eigen::Vector3f& origin, const Eigen::Vector3f& end) {
   const std::uint32_t off[3] = {static_cast<std::uint32_t>(offset_[0]),
                                 static_cast<std::uint32_t>(offset_[1]),
                                 static_cast<std::uint32_t>(offset_[2])};
@@ -268,101 +316,91 @@ void OccupancyGrid::trace(const Eigen::Vector3f& origin, const Eigen::Vector3f& 
   for (int i = 0; i < 3; ++i) inside = inside && local(lattice_.key(origin[i], i), i) < dims_[i];
 
   TraversalWindow window;
-  bool walk = true;
   if (!inside) {
     const Eigen::Vector3d o = origin.cast<double>();
     Eigen::Vector3d dir = end.cast<double>() - o;
     const double length = dir.norm();
     double t_enter = 0.0, t_exit = 0.0;
-    if (length == 0.0 || !clip_to_box(o, dir / length, length, box_min_, box_max_, t_enter, t_exit)) {
-      walk = false;
-    } else {
-      const double margin = 2.0 * lattice_.resolution();
-      // Walk the first stretch outside exactly (bit-identical to an unclipped walk); jump far ones.
-      if (t_enter > 64.0 * lattice_.resolution()) window.skip_to = t_enter - margin;
-      window.stop_after = t_exit + margin;
-    }
+    if (length == 0.0 || !clip_to_box(o, dir / length, length, box_min_, box_max_, t_enter, t_exit)) return;
+    const double margin = 2.0 * lattice_.resolution();
+    // Walk the first stretch outside exactly (bit-identical to an unclipped walk); jump far ones.
+    if (t_enter > 64.0 * lattice_.resolution()) window.skip_to = t_enter - margin;
+    window.stop_after = t_exit + margin;
   }
   detail::RayState ray;
-  if (walk && detail::setup_ray(lattice_, origin, end, window, ray)) {
-    // computeRayKeys' incremental phase on local cell coordinates (unsigned, modulo 2^32: a coordinate is in
-    // the window iff < dims), written without data-dependent branches in the axis choice. Tie-breaking,
-    // accumulation (t_max += t_delta) and both stopping rules are OctoMap's.
-    std::uint32_t l0 = local(ray.key[0], 0), l1 = local(ray.key[1], 1), l2 = local(ray.key[2], 2);
-    const std::uint32_t e0 = local(ray.end_key[0], 0), e1 = local(ray.end_key[1], 1),
-                        e2 = local(ray.end_key[2], 2);
-    const std::uint32_t st0 = static_cast<std::uint32_t>(ray.step[0]),
-                        st1 = static_cast<std::uint32_t>(ray.step[1]),
-                        st2 = static_cast<std::uint32_t>(ray.step[2]);
-    const std::uint32_t di0 = st0, di1 = st1 * d0, di2 = st2 * d0 * d1;
-    std::uint32_t idx = l0 + d0 * (l1 + d1 * l2);
-    double t0 = ray.t_max[0], t1 = ray.t_max[1], t2 = ray.t_max[2];
-    const double dt0 = ray.t_delta[0], dt1 = ray.t_delta[1], dt2 = ray.t_delta[2];
-    const double length = ray.length;
-    const double stop_after = window.stop_after;
-    bool entered = false;
-    const auto visit = [&]() {
-      if (mark[idx] == kNone) {
-        mark[idx] = kFree;
-        batch_touched_.push_back(idx);
-      }
-    };
-    if (l0 < d0 && l1 < d1 && l2 < d2) {
+  if (!detail::setup_ray(lattice_, origin, end, window, ray)) return;
+  // computeRayKeys' incremental phase on local cell coordinates (unsigned, modulo 2^32: a coordinate is in
+  // the window iff < dims), written without data-dependent branches in the axis choice. Tie-breaking,
+  // accumulation (t_max += t_delta) and both stopping rules are OctoMap's.
+  std::uint32_t l0 = local(ray.key[0], 0), l1 = local(ray.key[1], 1), l2 = local(ray.key[2], 2);
+  const std::uint32_t e0 = local(ray.end_key[0], 0), e1 = local(ray.end_key[1], 1),
+                      e2 = local(ray.end_key[2], 2);
+  const std::uint32_t st0 = static_cast<std::uint32_t>(ray.step[0]),
+                      st1 = static_cast<std::uint32_t>(ray.step[1]),
+                      st2 = static_cast<std::uint32_t>(ray.step[2]);
+  const std::uint32_t di0 = st0, di1 = st1 * d0, di2 = st2 * d0 * d1;
+  std::uint32_t idx = l0 + d0 * (l1 + d1 * l2);
+  double t0 = ray.t_max[0], t1 = ray.t_max[1], t2 = ray.t_max[2];
+  const double dt0 = ray.t_delta[0], dt1 = ray.t_delta[1], dt2 = ray.t_delta[2];
+  const double length = ray.length;
+  const double stop_after = window.stop_after;
+  // Each key moves monotonically, so the visited cells lie in the box of the first and the last one.
+  bool entered = false;
+  std::uint32_t first[3] = {0, 0, 0}, last[3] = {0, 0, 0};
+  const auto visit = [&]() {
+    if (!entered) {
       entered = true;
-      visit();
+      first[0] = l0, first[1] = l1, first[2] = l2;
     }
-    while (true) {
-      const bool c01 = t0 < t1, c02 = t0 < t2, c12 = t1 < t2;
-      const bool s0 = c01 && c02;
-      const bool s1 = !c01 && c12;
-      const bool s2 = !(s0 || s1);
-      const double t_entry = s0 ? t0 : (s1 ? t1 : t2);
-      // t += s ? dt : 0, as masks (t + 0.0 == t exactly).
-      t0 += masked(dt0, s0);
-      t1 += masked(dt1, s1);
-      t2 += masked(dt2, s2);
-      l0 += st0 & (0u - static_cast<std::uint32_t>(s0));
-      l1 += st1 & (0u - static_cast<std::uint32_t>(s1));
-      l2 += st2 & (0u - static_cast<std::uint32_t>(s2));
-      idx += (di0 & (0u - static_cast<std::uint32_t>(s0))) | (di1 & (0u - static_cast<std::uint32_t>(s1))) |
-             (di2 & (0u - static_cast<std::uint32_t>(s2)));
-      if (((l0 ^ e0) | (l1 ^ e1) | (l2 ^ e2)) == 0) break;
-      const double m01 = t0 < t1 ? t0 : t1;
-      if ((m01 < t2 ? m01 : t2) > length) break;
-      if (t_entry > stop_after) break;
-      if (l0 < d0 && l1 < d1 && l2 < d2) {
-        entered = true;
-        visit();
-      } else if (entered) {
-        break;  // the window is convex: once left, done
-      }
+    last[0] = l0, last[1] = l1, last[2] = l2;
+    mark[idx] = kFree;
+  };
+  if (l0 < d0 && l1 < d1 && l2 < d2) visit();
+  while (true) {
+    const bool c01 = t0 < t1, c02 = t0 < t2, c12 = t1 < t2;
+    const bool s0 = c01 && c02;
+    const bool s1 = !c01 && c12;
+    const bool s2 = !(s0 || s1);
+    const double t_entry = s0 ? t0 : (s1 ? t1 : t2);
+    // t += s ? dt : 0, as masks (t + 0.0 == t exactly).
+    t0 += masked(dt0, s0);
+    t1 += masked(dt1, s1);
+    t2 += masked(dt2, s2);
+    l0 += st0 & (0u - static_cast<std::uint32_t>(s0));
+    l1 += st1 & (0u - static_cast<std::uint32_t>(s1));
+    l2 += st2 & (0u - static_cast<std::uint32_t>(s2));
+    idx += (di0 & (0u - static_cast<std::uint32_t>(s0))) | (di1 & (0u - static_cast<std::uint32_t>(s1))) |
+           (di2 & (0u - static_cast<std::uint32_t>(s2)));
+    if (((l0 ^ e0) | (l1 ^ e1) | (l2 ^ e2)) == 0) break;
+    const double m01 = t0 < t1 ? t0 : t1;
+    if ((m01 < t2 ? m01 : t2) > length) break;
+    if (t_entry > stop_after) break;
+    if (l0 < d0 && l1 < d1 && l2 < d2) {
+      visit();
+    } else if (entered) {
+      break;  // the window is convex: once left, done
     }
   }
-  if (hit) {
-    const std::uint32_t x = local(lattice_.key(end[0], 0), 0), y = local(lattice_.key(end[1], 1), 1),
-                        z = local(lattice_.key(end[2], 2), 2);
-    if (x < d0 && y < d1 && z < d2) {
-      const std::uint32_t idx = x + d0 * (y + d1 * z);
-      if (mark[idx] == kNone) batch_touched_.push_back(idx);
-      mark[idx] = kHit;
-    }
+  if (entered) {
+    extend_box(first[0], first[1], first[2]);
+    extend_box(last[0], last[1], last[2]);
   }
 }
 
 void OccupancyGrid::commit_batch(InsertStats& stats) {
   std::uint8_t* mark = batch_mark_.data();
   float* values = values_.data();
-  for (std::uint32_t idx : batch_touched_) {
+  const auto update = [&](std::uint32_t idx) {
     const bool hit = mark[idx] == kHit;
     mark[idx] = kNone;
     const float before = values[idx];
     // octomap::OccupancyOcTreeBase::updateNode: early abort at the clamp, then add and clamp.
     if (hit) {
       ++stats.occupied_updates;
-      if (before >= clamp_max_) continue;
+      if (before >= clamp_max_) return;
     } else {
       ++stats.free_updates;
-      if (before <= clamp_min_) continue;
+      if (before <= clamp_min_) return;
     }
     float v = before + (hit ? hit_ : miss_);
     if (v < clamp_min_) {
@@ -374,8 +412,30 @@ void OccupancyGrid::commit_batch(InsertStats& stats) {
       values[idx] = v;
       record(idx);
     }
+  };
+  // Every marked cell lies in the batch's box: scan its rows eight cells at a time.
+  if (box_lo_[0] <= box_hi_[0]) {
+    const std::uint32_t width = box_hi_[0] - box_lo_[0] + 1;
+    for (std::uint32_t z = box_lo_[2]; z <= box_hi_[2]; ++z) {
+      for (std::uint32_t y = box_lo_[1]; y <= box_hi_[1]; ++y) {
+        const std::uint32_t row = index(box_lo_[0], y, z);
+        std::uint32_t x = 0;
+        for (; x + 8 <= width; x += 8) {
+          std::uint64_t word;
+          std::memcpy(&word, mark + row + x, sizeof word);
+          if (word == 0) continue;
+          for (std::uint32_t k = x; k < x + 8; ++k) {
+            if (mark[row + k] != kNone) update(row + k);
+          }
+        }
+        for (; x < width; ++x) {
+          if (mark[row + x] != kNone) update(row + x);
+        }
+      }
+    }
   }
-  batch_touched_.clear();
+  box_lo_ = dims_;
+  box_hi_ = {0, 0, 0};
 }
 
 InsertStats OccupancyGrid::insert_ray(const Eigen::Vector3f& origin, const Eigen::Vector3f& end,
@@ -392,8 +452,15 @@ InsertStats OccupancyGrid::insert_points(const Eigen::Vector3f& origin,
     stats.rays_rejected = points.size();
     return stats;
   }
+  bool origin_inside = true;
+  for (int i = 0; i < 3; ++i) {
+    const std::uint32_t o =
+        static_cast<std::uint32_t>(lattice_.key(origin[i], i)) - static_cast<std::uint32_t>(offset_[i]);
+    origin_inside = origin_inside && o < dims_[i];
+  }
   const bool limited = options.max_range >= 0.0;
   const float max_range_f = static_cast<float>(options.max_range);
+  batch_hits_.clear();
   for (const Eigen::Vector3f& p : points) {
     if (!finite(p) || !in_key_range(lattice_, p)) {
       ++stats.rays_rejected;
@@ -404,7 +471,17 @@ InsertStats OccupancyGrid::insert_points(const Eigen::Vector3f& origin,
     const float dx = p.x() - origin.x(), dy = p.y() - origin.y(), dz = p.z() - origin.z();
     const double range = std::sqrt(static_cast<double>(dx * dx + dy * dy + dz * dz));
     if (!limited || range <= options.max_range) {
-      trace(origin, p, true);
+      add_ray(origin, p, origin_inside);
+      const std::uint32_t x = static_cast<std::uint32_t>(lattice_.key(p[0], 0)) -
+                              static_cast<std::uint32_t>(offset_[0]),
+                          y = static_cast<std::uint32_t>(lattice_.key(p[1], 1)) -
+                              static_cast<std::uint32_t>(offset_[1]),
+                          z = static_cast<std::uint32_t>(lattice_.key(p[2], 2)) -
+                              static_cast<std::uint32_t>(offset_[2]);
+      if (x < dims_[0] && y < dims_[1] && z < dims_[2]) {
+        batch_hits_.push_back(index(x, y, z));
+        extend_box(x, y, z);
+      }
     } else {
       // octomap: direction = (p - origin).normalized(); new_end = origin + direction * (float) maxrange.
       const float inv = static_cast<float>(range);
@@ -412,9 +489,12 @@ InsertStats OccupancyGrid::insert_points(const Eigen::Vector3f& origin,
                                     origin.y() + (dy / inv) * max_range_f,
                                     origin.z() + (dz / inv) * max_range_f);
       ++stats.rays_truncated;
-      if (in_key_range(lattice_, new_end)) trace(origin, new_end, false);
+      if (in_key_range(lattice_, new_end)) add_ray(origin, new_end, origin_inside);
     }
   }
+  walk_prepared();
+  // An end voxel is occupied even where another ray of the batch passed through it.
+  for (std::uint32_t idx : batch_hits_) batch_mark_[idx] = kHit;
   commit_batch(stats);
   return stats;
 }

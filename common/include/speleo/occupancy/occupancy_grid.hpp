@@ -24,6 +24,7 @@
 
 #include <Eigen/Core>
 
+#include "speleo/occupancy/detail/batched_walk.hpp"
 #include "speleo/occupancy/ray_traversal.hpp"
 
 namespace speleo::occupancy {
@@ -177,9 +178,17 @@ class OccupancyGrid {
   /// @throws std::invalid_argument when resolution, anchor or dims differ, or an index is out of range.
   void apply_changes(const ChangeSet& changes);
 
+  /// Which walk kernel insert_points uses (tests compare them; results are identical).
+  void set_walk_kernel(detail::WalkKernel kernel) { kernel_ = kernel; }
+
  private:
   enum Mark : std::uint8_t { kNone = 0, kFree = 1, kHit = 2 };
-  void trace(const Eigen::Vector3f& origin, const Eigen::Vector3f& end, bool hit);
+  /// Marks the voxels of one ray (not its end) free: prepared for the batched walk when its origin and end
+  /// neighbourhood lie in the window, else traced here with clipping.
+  void add_ray(const Eigen::Vector3f& origin, const Eigen::Vector3f& end, bool origin_inside);
+  void trace_clipped(const Eigen::Vector3f& origin, const Eigen::Vector3f& end);
+  void walk_prepared();
+  void extend_box(std::uint32_t x, std::uint32_t y, std::uint32_t z);
   void commit_batch(InsertStats& stats);
   void record(std::uint32_t index) {
     if (!changed_flag_.empty() && !changed_flag_[index]) {
@@ -195,8 +204,11 @@ class OccupancyGrid {
   Eigen::Vector3d box_min_, box_max_;  // window bounds, metres (refreshed on shift)
   float hit_, miss_, clamp_min_, clamp_max_, occupied_, free_;
   std::vector<float> values_;
-  std::vector<std::uint8_t> batch_mark_;  // all kNone between batches
-  std::vector<std::uint32_t> batch_touched_;
+  std::vector<std::uint8_t> batch_mark_;  // all kNone between batches; one scratch byte past the window
+  std::vector<detail::PreparedRay> prepared_;
+  std::vector<std::uint32_t> batch_hits_;
+  std::array<std::uint32_t, 3> box_lo_{}, box_hi_{};  // cells a batch marked lie in [lo, hi]; lo > hi: none
+  detail::WalkKernel kernel_ = detail::WalkKernel::automatic;
   std::vector<std::uint8_t> changed_flag_;  // empty: not recording
   std::vector<std::uint32_t> changed_;
 };

@@ -1,0 +1,171 @@
+#include "speleo/occupancy/detail/batched_walk.hpp"
+
+#include <limits>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define SPELEO_WALK_HAS_AVX2_KERNEL 1
+#else
+#define SPELEO_WALK_HAS_AVX2_KERNEL 0
+#endif
+
+namespace speleo::occupancy::detail {
+namespace {
+
+/// One ray, computeRayKeys' loop on linear indices (the window test is the caller's precondition).
+void walk_one(const PreparedRay& r, std::uint8_t* marks, std::uint8_t value) {
+  double t0 = r.t_max[0], t1 = r.t_max[1], t2 = r.t_max[2];
+  const double dt0 = r.t_delta[0], dt1 = r.t_delta[1], dt2 = r.t_delta[2];
+  const auto di0 = static_cast<std::uint32_t>(static_cast<std::int64_t>(r.index_step[0]));
+  const auto di1 = static_cast<std::uint32_t>(static_cast<std::int64_t>(r.index_step[1]));
+  const auto di2 = static_cast<std::uint32_t>(static_cast<std::int64_t>(r.index_step[2]));
+  auto idx = static_cast<std::uint32_t>(r.index);
+  const auto end = static_cast<std::uint32_t>(r.end_index);
+  const double length = r.length;
+  marks[idx] = value;
+  while (true) {
+    // OctoMap: t0 < t1 ? (t0 < t2 ? 0 : 2) : (t1 < t2 ? 1 : 2).
+    const bool c01 = t0 < t1, c02 = t0 < t2, c12 = t1 < t2;
+    const bool s0 = c01 && c02;
+    const bool s1 = !c01 && c12;
+    if (s0) {
+      t0 += dt0;
+      idx += di0;
+    } else if (s1) {
+      t1 += dt1;
+      idx += di1;
+    } else {
+      t2 += dt2;
+      idx += di2;
+    }
+    if (idx == end) return;
+    const double m01 = t0 < t1 ? t0 : t1;
+    if ((m01 < t2 ? m01 : t2) > length) return;
+    marks[idx] = value;
+  }
+}
+
+void walk_scalar(std::span<const PreparedRay> rays, std::uint8_t* marks, std::uint8_t value) {
+  for (const PreparedRay& r : rays) walk_one(r, marks, value);
+}
+
+#if SPELEO_WALK_HAS_AVX2_KERNEL
+
+/// Four rays in the four double lanes of AVX2 registers; a lane whose ray ends takes the next ray (idle
+/// lanes, once the rays run out, walk in place on the scratch byte marks[window_size]).
+__attribute__((target("avx2"))) void walk_avx2(std::span<const PreparedRay> rays, std::uint8_t* marks,
+                                               std::uint32_t window_size, std::uint8_t value) {
+  enum { kT0, kT1, kT2, kD0, kD1, kD2, kS0, kS1, kS2, kIndex, kEnd, kLength, kFields };
+  alignas(32) double lane[kFields][4];
+  std::size_t next = 0;
+  int active = 0;
+  const auto load = [&](int l) {
+    if (next < rays.size()) {
+      const PreparedRay& r = rays[next++];
+      for (int i = 0; i < 3; ++i) {
+        lane[kT0 + i][l] = r.t_max[i];
+        lane[kD0 + i][l] = r.t_delta[i];
+        lane[kS0 + i][l] = r.index_step[i];
+      }
+      lane[kIndex][l] = r.index;
+      lane[kEnd][l] = r.end_index;
+      lane[kLength][l] = r.length;
+      marks[static_cast<std::uint32_t>(r.index)] = value;
+      ++active;
+    } else {  // idle: always steps axis 0 by 0 voxels, never ends
+      lane[kT0][l] = 0.0;
+      lane[kT1][l] = lane[kT2][l] = std::numeric_limits<double>::max();
+      lane[kD0][l] = 1.0;
+      lane[kD1][l] = lane[kD2][l] = 0.0;
+      lane[kS0][l] = lane[kS1][l] = lane[kS2][l] = 0.0;
+      lane[kIndex][l] = static_cast<double>(window_size);
+      lane[kEnd][l] = -1.0;
+      lane[kLength][l] = std::numeric_limits<double>::infinity();
+    }
+  };
+  for (int l = 0; l < 4; ++l) load(l);
+  if (active == 0) return;
+
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d scratch = _mm256_set1_pd(static_cast<double>(window_size));
+  while (true) {
+    __m256d t0 = _mm256_load_pd(lane[kT0]), t1 = _mm256_load_pd(lane[kT1]), t2 = _mm256_load_pd(lane[kT2]);
+    const __m256d d0 = _mm256_load_pd(lane[kD0]), d1 = _mm256_load_pd(lane[kD1]),
+                  d2 = _mm256_load_pd(lane[kD2]);
+    const __m256d s0 = _mm256_load_pd(lane[kS0]), s1 = _mm256_load_pd(lane[kS1]),
+                  s2 = _mm256_load_pd(lane[kS2]);
+    __m256d index = _mm256_load_pd(lane[kIndex]);
+    const __m256d end = _mm256_load_pd(lane[kEnd]), length = _mm256_load_pd(lane[kLength]);
+    int ended;
+    __m128i cells;
+    while (true) {
+      const __m256d c01 = _mm256_cmp_pd(t0, t1, _CMP_LT_OQ);
+      const __m256d c02 = _mm256_cmp_pd(t0, t2, _CMP_LT_OQ);
+      const __m256d c12 = _mm256_cmp_pd(t1, t2, _CMP_LT_OQ);
+      const __m256d m0 = _mm256_and_pd(c01, c02);
+      const __m256d m1 = _mm256_andnot_pd(c01, c12);
+      const __m256d m01 = _mm256_or_pd(m0, m1);
+      // t += chosen ? t_delta : +0.0 (exact), as OctoMap's tMax[dim] += tDelta[dim].
+      t0 = _mm256_add_pd(t0, _mm256_and_pd(m0, d0));
+      t1 = _mm256_add_pd(t1, _mm256_and_pd(m1, d1));
+      t2 = _mm256_add_pd(t2, _mm256_andnot_pd(m01, d2));
+      const __m256d step =
+          _mm256_or_pd(_mm256_or_pd(_mm256_and_pd(m0, s0), _mm256_and_pd(m1, s1)), _mm256_andnot_pd(m01, s2));
+      index = _mm256_add_pd(index, step);
+      const __m256d nearest = _mm256_min_pd(_mm256_min_pd(t0, t1), t2);
+      const __m256d done =
+          _mm256_or_pd(_mm256_cmp_pd(index, end, _CMP_EQ_OQ), _mm256_cmp_pd(nearest, length, _CMP_GT_OQ));
+      // The clamp only guards memory; the precondition keeps every index in the window.
+      cells = _mm256_cvttpd_epi32(_mm256_min_pd(_mm256_max_pd(index, zero), scratch));
+      ended = _mm256_movemask_pd(done);
+      if (ended != 0) break;
+      marks[static_cast<std::uint32_t>(_mm_cvtsi128_si32(cells))] = value;
+      marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 1))] = value;
+      marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 2))] = value;
+      marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 3))] = value;
+    }
+    _mm256_store_pd(lane[kT0], t0);
+    _mm256_store_pd(lane[kT1], t1);
+    _mm256_store_pd(lane[kT2], t2);
+    _mm256_store_pd(lane[kIndex], index);
+    alignas(16) std::int32_t cell[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(cell), cells);
+    for (int l = 0; l < 4; ++l) {
+      if ((ended >> l) & 1) {
+        --active;
+        load(l);
+      } else {
+        marks[static_cast<std::uint32_t>(cell[l])] = value;
+      }
+    }
+    if (active == 0) return;
+  }
+}
+
+#endif
+
+}  // namespace
+
+bool walk_uses_avx2(WalkKernel kernel) {
+#if SPELEO_WALK_HAS_AVX2_KERNEL
+  if (kernel == WalkKernel::scalar) return false;
+  return __builtin_cpu_supports("avx2") != 0;
+#else
+  (void)kernel;
+  return false;
+#endif
+}
+
+void walk_rays(std::span<const PreparedRay> rays, std::uint8_t* marks, std::uint32_t window_size,
+               std::uint8_t value, WalkKernel kernel) {
+#if SPELEO_WALK_HAS_AVX2_KERNEL
+  if (walk_uses_avx2(kernel)) {
+    walk_avx2(rays, marks, window_size, value);
+    return;
+  }
+#endif
+  (void)window_size;
+  walk_scalar(rays, marks, value);
+}
+
+}  // namespace speleo::occupancy::detail
