@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -119,26 +120,55 @@ bool triangle_box_overlap(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, 
   return true;
 }
 
+namespace {
+
+/// Calls @p visit(i, j, k) for every voxel of the lattice (voxel (i, j, k) spans origin + [i, i + 1) * res,
+/// per axis) within [lo_key, hi_key] that triangle t overlaps.
+template <class Visit>
+void for_each_overlap(const TriangleMesh& mesh, std::size_t t, const Eigen::Vector3d& origin, double res,
+                      const Eigen::Vector3i& lo_key, const Eigen::Vector3i& hi_key, Visit&& visit) {
+  const Eigen::Vector3d a = mesh.corner(t, 0), b = mesh.corner(t, 1), c = mesh.corner(t, 2);
+  const Eigen::Vector3d lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
+  const Eigen::Vector3i i0 = ((lo - origin) / res).array().floor().cast<int>().max(lo_key.array());
+  const Eigen::Vector3i i1 = ((hi - origin) / res).array().floor().cast<int>().min(hi_key.array());
+  for (int k = i0.z(); k <= i1.z(); ++k)
+    for (int j = i0.y(); j <= i1.y(); ++j)
+      for (int i = i0.x(); i <= i1.x(); ++i) {
+        const Eigen::Vector3d vlo = origin + Eigen::Vector3d(i, j, k) * res;
+        if (triangle_box_overlap(vlo, vlo + Eigen::Vector3d::Constant(res), a, b, c)) visit(i, j, k);
+      }
+}
+
+}  // namespace
+
 VoxelGrid occupied_voxels(const TriangleMesh& mesh, double resolution_m, std::size_t max_voxels) {
   VoxelGrid g = empty_grid(mesh.bounds(), resolution_m, max_voxels);
   for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
-    const Eigen::Vector3d a = mesh.corner(t, 0), b = mesh.corner(t, 1), c = mesh.corner(t, 2);
-    const Eigen::Vector3d lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
-    const Eigen::Vector3i i0 = ((lo - g.origin) / resolution_m).array().floor().cast<int>().max(0);
-    const Eigen::Vector3i i1 =
-        ((hi - g.origin) / resolution_m).array().floor().cast<int>().min(g.size.array() - 1);
-    for (int k = i0.z(); k <= i1.z(); ++k)
-      for (int j = i0.y(); j <= i1.y(); ++j)
-        for (int i = i0.x(); i <= i1.x(); ++i) {
-          VoxelState& cell = g.cells[g.index(i, j, k)];
-          if (cell == VoxelState::occupied) continue;
-          const Eigen::Vector3d vlo = g.origin + Eigen::Vector3d(i, j, k) * resolution_m;
-          if (triangle_box_overlap(vlo, vlo + Eigen::Vector3d::Constant(resolution_m), a, b, c)) {
-            cell = VoxelState::occupied;
-          }
-        }
+    for_each_overlap(mesh, t, g.origin, resolution_m, Eigen::Vector3i::Zero(),
+                     g.size - Eigen::Vector3i::Ones(),
+                     [&](int i, int j, int k) { g.cells[g.index(i, j, k)] = VoxelState::occupied; });
   }
   return g;
+}
+
+std::vector<Eigen::Vector3i> occupied_voxel_keys(const TriangleMesh& mesh, double resolution_m) {
+  if (!(std::isfinite(resolution_m) && resolution_m > 0.0))
+    throw std::invalid_argument("voxels: resolution must be positive");
+  if (mesh.bounds().empty()) throw std::invalid_argument("voxels: the mesh is empty");
+  std::vector<Eigen::Vector3i> keys;
+  const Eigen::Vector3i unbounded = Eigen::Vector3i::Constant(std::numeric_limits<int>::max() / 2);
+  for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+    for_each_overlap(mesh, t, Eigen::Vector3d::Zero(), resolution_m, -unbounded, unbounded,
+                     [&](int i, int j, int k) { keys.emplace_back(i, j, k); });
+  }
+  const auto less = [](const Eigen::Vector3i& a, const Eigen::Vector3i& b) {
+    if (a.z() != b.z()) return a.z() < b.z();
+    if (a.y() != b.y()) return a.y() < b.y();
+    return a.x() < b.x();
+  };
+  std::sort(keys.begin(), keys.end(), less);
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  return keys;
 }
 
 bool enclosed(const RayScene& scene, const Eigen::Vector3d& p, double fraction, double range) {

@@ -48,6 +48,28 @@ TEST(GroundTruth, TriangleBoxOverlapAgreesWithClipping) {
   EXPECT_LT(overlaps, 18000);
 }
 
+TEST(GroundTruth, OccupiedVoxelKeysMatchABruteForceOracleOnTheZeroAnchoredLattice) {
+  const TriangleMesh sphere =
+      make_sphere(0.7, 10).transformed(geometry::Pose::from_xyz_rpy(-0.31, 0.2, 0.13, 0.3, 0.2, 0.1));
+  const double res = 0.15;
+  const auto keys = occupied_voxel_keys(sphere, res);
+  std::vector<Eigen::Vector3i> expected;
+  for (int k = -8; k <= 8; ++k)
+    for (int j = -8; j <= 8; ++j)
+      for (int i = -8; i <= 8; ++i) {
+        const Eigen::Vector3d lo = Eigen::Vector3d(i, j, k) * res;
+        const Eigen::Vector3d hi = lo + Eigen::Vector3d::Constant(res);
+        bool hit = false;
+        for (std::size_t t = 0; t < sphere.triangle_count() && !hit; ++t)
+          hit = clip_oracle(lo, hi, {sphere.corner(t, 0), sphere.corner(t, 1), sphere.corner(t, 2)});
+        if (hit) expected.emplace_back(i, j, k);  // loops run z, y, x: already in (z, y, x) order
+      }
+  ASSERT_GT(expected.size(), 50u);
+  ASSERT_EQ(keys.size(), expected.size());
+  for (std::size_t n = 0; n < keys.size(); ++n) EXPECT_EQ(keys[n], expected[n]) << n;
+  EXPECT_THROW((void)occupied_voxel_keys(sphere, 0.0), std::invalid_argument);
+}
+
 TEST(GroundTruth, OccupiedVoxelsMatchABruteForceOracle) {
   const TriangleMesh sphere =
       make_sphere(1.0, 12).transformed(geometry::Pose::from_xyz_rpy(0.1, 0.2, 0.3, 0.3, 0.2, 0.1));

@@ -68,6 +68,13 @@ struct GroundTruthOptions {
 [[nodiscard]] VoxelGrid occupied_voxels(const TriangleMesh& mesh, double resolution_m,
                                         std::size_t max_voxels = 400'000'000);
 
+/// Occupied voxels as lattice keys, without a dense grid (for fine resolutions over a whole cave): voxel
+/// key k is the closed box [k, k + 1] * resolution per axis (the lattice anchored at 0: OctoMap's voxel
+/// boundaries, occupancy::Lattice's corners), kept when a triangle overlaps it (the same test as
+/// occupied_voxels). Sorted by (z, y, x), unique.
+/// @throws std::invalid_argument for a bad resolution or an empty mesh.
+[[nodiscard]] std::vector<Eigen::Vector3i> occupied_voxel_keys(const TriangleMesh& mesh, double resolution_m);
+
 /// Occupied and free voxels (see the file comment). @p scene must be built from @p world.mesh.
 [[nodiscard]] VoxelGrid ground_truth_voxels(const World& world, const RayScene& scene,
                                             const GroundTruthOptions& options = {});
