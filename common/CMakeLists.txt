@@ -67,3 +67,6 @@ if(TARGET speleo_baselines)
     target_link_libraries(speleo_baselines PRIVATE ${OCTOMAP_LIBRARIES} PNG::PNG)
   endif()
 endif()
+
+# Planning (§2.2): motion primitives, collision checks, CSQMI information reward, MCTS, inter-robot checks.
+speleo_module(planning DEPS speleo::occupancy speleo::sensors speleo::geometry)

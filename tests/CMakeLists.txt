@@ -52,6 +52,9 @@ if(TARGET test_unit_occupancy)
   target_include_directories(test_unit_occupancy SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 endif()
 
+# Planning (issue 8): primitives, collision checks, CSQMI, MCTS, inter-robot checks.
+speleo_test_suite(unit/planning LIBS speleo::planning)
+
 # Integration suite: real processes over DDS (needs idl/, qos/, robot_agent/).
 add_subdirectory(integration)
 
