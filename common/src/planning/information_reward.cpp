@@ -1,0 +1,209 @@
+#include "speleo/planning/information_reward.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace speleo::planning {
+namespace {
+
+[[noreturn]] void bad(const std::string& field, const std::string& why) {
+  throw std::invalid_argument("planning: " + field + " " + why);
+}
+
+/// Entry and exit distances of origin + t dir, t in [0, length], through the box; false when it misses.
+bool clip(const Eigen::Vector3d& o, const Eigen::Vector3d& dir, double length, const Eigen::Vector3d& lo,
+          const Eigen::Vector3d& hi, double& t0, double& t1) {
+  t0 = 0.0;
+  t1 = length;
+  for (int i = 0; i < 3; ++i) {
+    if (dir[i] == 0.0) {
+      if (o[i] < lo[i] || o[i] >= hi[i]) return false;
+      continue;
+    }
+    double a = (lo[i] - o[i]) / dir[i], b = (hi[i] - o[i]) / dir[i];
+    if (a > b) std::swap(a, b);
+    t0 = std::max(t0, a);
+    t1 = std::min(t1, b);
+  }
+  return t0 < t1;
+}
+
+}  // namespace
+
+void DepthSensorModel::validate() const {
+  intrinsics.validate();
+  if (beam_stride < 1) bad("beam_stride", "must be >= 1");
+  if (beam_stride > std::min(intrinsics.width, intrinsics.height))
+    bad("beam_stride", "exceeds the image size");
+  if (!(std::isfinite(max_range) && max_range > 0.0)) bad("max_range", "must be finite and > 0");
+  if (!body_from_optical.allFinite() ||
+      !(body_from_optical * body_from_optical.transpose()).isApprox(Eigen::Matrix3d::Identity(), 1e-9) ||
+      body_from_optical.determinant() < 0.0) {
+    bad("body_from_optical", "must be a rotation");
+  }
+}
+
+std::vector<Eigen::Vector3d> DepthSensorModel::beam_directions() const {
+  const sensors::PinholeCamera camera(intrinsics);
+  std::vector<Eigen::Vector3d> out;
+  const double half = 0.5 * beam_stride;
+  for (double v = half; v < intrinsics.height; v += beam_stride) {
+    for (double u = half; u < intrinsics.width; u += beam_stride) out.push_back(camera.ray_direction(u, v));
+  }
+  return out;
+}
+
+void InformationOptions::validate() const {
+  if (!(std::isfinite(sigma) && sigma > 0.0)) bad("sigma", "must be finite and > 0");
+  if (!std::isfinite(truncation_sigmas)) bad("truncation_sigmas", "must be finite");
+  if (!(redundant_fraction >= 0.0) || !std::isfinite(redundant_fraction)) {
+    bad("redundant_fraction", "must be finite and >= 0");
+  }
+  if (!(std::isfinite(view_dt) && view_dt > 0.0)) bad("view_dt", "must be finite and > 0");
+}
+
+void CountedCells::clear() {
+  if (++generation_ == 0) {  // wrapped: start the stamps afresh
+    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    generation_ = 1;
+  }
+}
+
+InformationReward::InformationReward(const occupancy::OccupancyGrid& grid, const DepthSensorModel& sensor,
+                                     const InformationOptions& options)
+    : grid_(&grid),
+      sensor_(sensor),
+      options_(options),
+      csqmi_((options.validate(), options.sigma), options.truncation_sigmas),
+      probability_(grid.size(), -1.0f) {
+  sensor_.validate();
+  directions_ = sensor_.beam_directions();
+}
+
+double InformationReward::probability(std::uint32_t index) const {
+  float& cached = probability_[index];
+  if (cached >= 0.0f) return cached;
+  const float l = grid_->log_odds(index);
+  double p;
+  if (options_.clamped_cells_known && l <= grid_->clamp_min_log_odds()) {
+    p = 0.0;
+  } else if (options_.clamped_cells_known && l >= grid_->clamp_max_log_odds()) {
+    p = 1.0;
+  } else {
+    p = 1.0 / (1.0 + std::exp(-static_cast<double>(l)));
+  }
+  cached = static_cast<float>(p);
+  return cached;
+}
+
+double InformationReward::trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const {
+  p_.clear();
+  d_.clear();
+  idx_.clear();
+  double t0 = 0.0, t1 = 0.0;
+  if (!clip(origin, dir, sensor_.max_range, grid_->origin(), grid_->max_corner(), t0, t1)) return 0.0;
+  const occupancy::Lattice& lattice = grid_->lattice();
+  const double res = lattice.resolution();
+  occupancy::VoxelKey key = lattice.key(Eigen::Vector3d(origin + (t0 + 1e-9) * dir));
+  double t_max[3], t_delta[3];
+  int step[3];
+  for (int i = 0; i < 3; ++i) {
+    step[i] = dir[i] > 0.0 ? 1 : (dir[i] < 0.0 ? -1 : 0);
+    if (step[i] == 0) {
+      t_max[i] = t_delta[i] = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    const double boundary = lattice.corner(key)[i] + (step[i] > 0 ? res : 0.0);
+    t_max[i] = (boundary - origin[i]) / dir[i];
+    t_delta[i] = res / std::abs(dir[i]);
+  }
+  double t_in = t0;
+  while (t_in < t1) {
+    const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
+    const double t_out = std::min(t_max[axis], t1);
+    const auto index = grid_->index_of_key(key);
+    if (!index) break;  // rounding at the window's edge
+    const double p = probability(*index);
+    p_.push_back(p);
+    d_.push_back(0.5 * (t_in + t_out));
+    idx_.push_back(*index);
+    if (p >= 1.0) break;  // a certain hit: nothing beyond matters
+    t_in = t_out;
+    key[axis] += step[axis];
+    t_max[axis] += t_delta[axis];
+  }
+  return t1;
+}
+
+BeamCells InformationReward::beam_cells(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                                        std::vector<std::uint32_t>* indices) const {
+  BeamCells b;
+  b.end_distance = trace(origin, direction);
+  b.distance = d_;
+  b.probability = p_;
+  if (indices) *indices = idx_;
+  return b;
+}
+
+double InformationReward::beam(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction) {
+  const double length = trace(origin, direction);
+  ++stats_.beams_evaluated;
+  stats_.cells += p_.size();
+  if (p_.empty()) return 0.0;
+  return csqmi_.evaluate(p_, d_, length);
+}
+
+double InformationReward::at_pose(const geometry::Pose& body, CountedCells& counted,
+                                  std::vector<std::uint32_t>* newly) {
+  const Eigen::Matrix3d r = body.rotation() * sensor_.body_from_optical;
+  const Eigen::Vector3d& origin = body.translation();
+  double total = 0.0;
+  for (const Eigen::Vector3d& d_optical : directions_) {
+    const Eigen::Vector3d dir = r * d_optical;
+    const double length = trace(origin, dir);
+    std::size_t uncertain = 0, seen = 0;
+    for (std::size_t i = 0; i < p_.size(); ++i) {
+      if (p_[i] > 0.0 && p_[i] < 1.0) {
+        ++uncertain;
+        seen += counted.contains(idx_[i]);
+      }
+    }
+    if (uncertain == 0) continue;  // every cell certain: exactly zero information
+    if (static_cast<double>(seen) >= options_.redundant_fraction * static_cast<double>(uncertain)) {
+      ++stats_.beams_skipped;
+      continue;
+    }
+    ++stats_.beams_evaluated;
+    stats_.cells += p_.size();
+    total += csqmi_.evaluate(p_, d_, length);
+    for (std::size_t i = 0; i < p_.size(); ++i) {
+      if (p_[i] > 0.0 && p_[i] < 1.0 && !counted.contains(idx_[i])) {
+        counted.insert(idx_[i]);
+        if (newly) newly->push_back(idx_[i]);
+      }
+    }
+  }
+  return total;
+}
+
+std::vector<geometry::Pose> InformationReward::view_poses(const MotionPrimitive& primitive) const {
+  std::vector<geometry::Pose> out;
+  const double t_end = primitive.duration();
+  for (double t = options_.view_dt; t < t_end - 1e-9; t += options_.view_dt) {
+    out.push_back(primitive.state_at(t).body_pose());
+  }
+  out.push_back(primitive.end().body_pose());
+  return out;
+}
+
+double InformationReward::along(const MotionPrimitive& primitive, CountedCells& counted,
+                                std::vector<std::uint32_t>* newly) {
+  double total = 0.0;
+  for (const geometry::Pose& pose : view_poses(primitive)) total += at_pose(pose, counted, newly);
+  return total;
+}
+
+}  // namespace speleo::planning
