@@ -18,7 +18,7 @@ double run_discrete_event(RelayChain& chain, const std::vector<Product>& product
     if (!std::isfinite(step) || (bounded && step > end_s)) break;
     t = step;
     if (offer_t <= event_t) {
-      chain.advance_to(t);  // earlier events first; events at t run before the offer
+      // Every event before t has run; those at t (a dispatch among them) wait until every offer at t is in.
       for (auto& p : chunk_product(products[next], chain.config())) chain.offer(std::move(p), t);
       ++next;
     } else {

@@ -44,6 +44,8 @@ double RelayChain::next_event_time() const {
 
 void RelayChain::offer(Packet p, double t_s) {
   const double t = std::max(t_s, now_);
+  sample_until(t);
+  now_ = t;
   offered_ += p.payload_bytes;
   p.offered_s = t;
   arrive(0, std::move(p), t);
@@ -92,7 +94,7 @@ void RelayChain::handle(const Event& e) {
       ++st.packets_delivered;
       st.in_transit_bytes += p.payload_bytes;
       if (internal_) schedule_arrival(e.hop + 1, std::move(p), e.t + config_.hops[e.hop].delay_s);
-      try_dispatch(e.hop, e.t);
+      request_dispatch(e.hop, e.t);
       break;
     }
     case Kind::kArrive: {
@@ -137,7 +139,16 @@ void RelayChain::arrive(std::size_t hop, Packet p, double t) {
     st.queued_bytes -= q.payload_bytes;
     drop(hop, std::move(q), t, DropReason::kSuperseded);
   }
-  try_dispatch(hop, t);
+  request_dispatch(hop, t);
+}
+
+void RelayChain::request_dispatch(std::size_t hop, double t) {
+  // Dispatch as an event at t, so that every packet arriving at the same instant is queued before the
+  // hop picks the most urgent one.
+  HopState& s = state_[hop];
+  if (s.busy || s.wake_pending) return;
+  s.wake_pending = true;
+  push_event(t, Kind::kWake, hop);
 }
 
 void RelayChain::mark_busy(std::size_t hop, double t) {

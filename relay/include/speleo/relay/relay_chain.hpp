@@ -133,6 +133,7 @@ class RelayChain {
   void push_event(double t, Kind kind, std::size_t hop, std::size_t slot = 0);
   void handle(const Event& e);
   void arrive(std::size_t hop, Packet p, double t);
+  void request_dispatch(std::size_t hop, double t);
   void try_dispatch(std::size_t hop, double t);
   void drop(std::size_t hop, Packet p, double t, DropReason reason);
   void mark_busy(std::size_t hop, double t);
