@@ -34,12 +34,17 @@ Duration_t to_duration(double seconds) {
   return Duration_t(sec, nsec);
 }
 
-void add_udp_transport(const TransportOptions& t, DomainParticipantQos& qos) {
+void add_udp_transport(const ParticipantOptions& options, DomainParticipantQos& qos) {
+  const TransportOptions& t = options.transport;
   auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
   udp->interfaceWhiteList = t.interface_whitelist;
   udp->receiveBufferSize = t.receive_buffer_bytes;
   udp->sendBufferSize = t.send_buffer_bytes;
-  qos.transport().user_transports.push_back(udp);
+  if (options.wrap_udp_transport) {
+    qos.transport().user_transports.push_back(options.wrap_udp_transport(udp));
+  } else {
+    qos.transport().user_transports.push_back(udp);
+  }
   for (const std::string& peer : t.initial_peers) {
     eprosima::fastrtps::rtps::Locator_t locator;  // port 0: Fast DDS tries the domain's well-known ports
     eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, peer);
@@ -116,7 +121,7 @@ DomainParticipantQos make_participant_qos(const ParticipantOptions& options) {
   qos.name(options.name);
   qos.transport().use_builtin_transports = false;
   if (options.transport.kind == TransportKind::kUdp) {
-    add_udp_transport(options.transport, qos);
+    add_udp_transport(options, qos);
   } else {
     add_shm_transport(options.transport, qos);
   }

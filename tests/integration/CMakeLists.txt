@@ -2,7 +2,8 @@
 # memory), each test in its own domain id. speleo-dds-probe is the process the tests start.
 find_package(CLI11 REQUIRED)
 file(GLOB probe_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/probe/*.cpp")
-add_executable(speleo-dds-probe ${probe_srcs})
+# The bench subcommands start the probe's own publisher and receiver as child processes.
+add_executable(speleo-dds-probe ${probe_srcs} "${CMAKE_CURRENT_SOURCE_DIR}/child_process.cpp")
 target_link_libraries(speleo-dds-probe PRIVATE speleo::robot_agent speleo::sensors nlohmann_json::nlohmann_json
                                                CLI11::CLI11 speleo_warnings)
 

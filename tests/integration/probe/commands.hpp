@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "probe_common.hpp"
 
@@ -22,6 +23,10 @@ struct PublishKeyframesOptions {
   std::filesystem::path dump;   ///< what was written, one line per keyframe (the oracle)
   std::filesystem::path ready;  ///< written once everything is written (and acknowledged, if readers)
   double hold_s = 0.0;          ///< then stay alive this long, or until SIGTERM/SIGINT
+  /// When > 0: publish through a flow controller of this many bytes per link_budget_period_ms (the robot's
+  /// link budget, qos::use_link_budget), asynchronously.
+  std::uint32_t link_budget_bytes = 0;
+  std::uint64_t link_budget_period_ms = 100;
 };
 
 struct ReceiveKeyframesOptions {
@@ -31,6 +36,24 @@ struct ReceiveKeyframesOptions {
   std::filesystem::path dump;      ///< what arrived, in arrival order
   bool until_writer_lost = false;  ///< after everything arrived, wait until the writer is noticed gone
   double lost_timeout_s = 15.0;
+  std::filesystem::path report;  ///< also write the full report (latency quantiles, wire windows) here
+  bool count_wire = false;       ///< UDP: count received user-traffic datagrams per window (wire_counter.hpp)
+  double window_ms = 1000.0;     ///< the counting window
+};
+
+/// bench-latency / bench-throughput: start a receiver and a publisher (this program, as separate
+/// processes), collect their reports and write one results file.
+struct BenchOptions {
+  std::uint32_t domain_id = 50;
+  std::vector<std::string> transports = {"udp", "shm"};
+  std::size_t count = 2000;
+  int components = 100;
+  double rate_hz = 200.0;  ///< latency: publishing rate; throughput: 0 (saturating)
+  std::uint32_t link_budget_bytes = 3125;
+  std::uint64_t link_budget_period_ms = 100;
+  double window_ms = 1000.0;
+  std::filesystem::path output;
+  std::filesystem::path work_dir = "/tmp";
 };
 
 struct PublishOdometryOptions {
@@ -52,5 +75,7 @@ struct WatchOdometryOptions {
 [[nodiscard]] int receive_keyframes(const ReceiveKeyframesOptions& options);
 [[nodiscard]] int publish_odometry(const PublishOdometryOptions& options);
 [[nodiscard]] int watch_odometry(const WatchOdometryOptions& options);
+[[nodiscard]] int bench_latency(const BenchOptions& options);
+[[nodiscard]] int bench_throughput(const BenchOptions& options);
 
 }  // namespace speleo::probe

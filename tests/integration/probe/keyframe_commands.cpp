@@ -1,29 +1,74 @@
 /// @file keyframe_commands.cpp
 /// @brief publish-keyframes and receive-keyframes: the keyframe path over real DDS.
 
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <stdexcept>
 #include <thread>
 
 #include "commands.hpp"
 #include "speleo/robot_agent/keyframe_publisher.hpp"
 #include "speleo/robot_agent/keyframe_subscriber.hpp"
+#include "wire_counter.hpp"
 
 namespace speleo::probe {
 
 using robot_agent::KeyframePublisher;
 using robot_agent::KeyframeSubscriber;
 
+namespace {
+
+[[nodiscard]] nlohmann::json latency_summary(const std::vector<double>& ms) {
+  double sum = 0.0;
+  for (double v : ms) sum += v;
+  return {{"count", ms.size()},        {"min", quantile(ms, 0.0)},
+          {"p50", quantile(ms, 0.5)},  {"p90", quantile(ms, 0.9)},
+          {"p99", quantile(ms, 0.99)}, {"p999", quantile(ms, 0.999)},
+          {"max", quantile(ms, 1.0)},  {"mean", ms.empty() ? 0.0 : sum / static_cast<double>(ms.size())}};
+}
+
+[[nodiscard]] nlohmann::json tally_json(const WireTally& t) {
+  return {{"datagrams", t.datagrams},   {"rtps_bytes", t.rtps_bytes},
+          {"ip_bytes", t.ip_bytes},     {"payload_bytes", t.payload_bytes},
+          {"data", t.data_submessages}, {"data_frag", t.data_frag_submessages},
+          {"heartbeats", t.heartbeats}, {"gaps", t.gaps}};
+}
+
+[[nodiscard]] nlohmann::json wire_report(const WireCounter& wire) {
+  nlohmann::json windows = nlohmann::json::array();
+  for (const WireTally& t : wire.windows()) windows.push_back(tally_json(t));
+  const WireTally total = wire.total();
+  nlohmann::json arrivals = nlohmann::json::array();  // [t_ms, ip_bytes, payload_bytes]
+  for (const WireCounter::Arrival& a : wire.arrivals())
+    arrivals.push_back({a.t_ms, a.tally.ip_bytes, a.tally.payload_bytes});
+  nlohmann::json j = {{"window_ms", wire.window().count()},
+                      {"active_s", wire.active_s()},
+                      {"windows", windows},
+                      {"total", tally_json(total)},
+                      {"builtin_datagrams", total.builtin_datagrams},
+                      {"builtin_bytes", total.builtin_bytes},
+                      {"udp_ip_header_bytes_per_datagram", kUdpIpHeaderBytes},
+                      {"arrivals", arrivals}};
+  return j;
+}
+
+}  // namespace
+
 int publish_keyframes(const PublishKeyframesOptions& o) {
   const std::vector<gmm::KeyframeGmm> keyframes = synthetic_keyframes(o.count, o.components);
   std::ofstream dump;
   if (!o.dump.empty()) dump.open(o.dump, std::ios::trunc);
 
-  qos::Participant participant(participant_options(o.common, "probe-keyframe-pub"));
+  qos::ParticipantOptions part = participant_options(o.common, "probe-keyframe-pub");
+  if (o.link_budget_bytes > 0)
+    part.link_budget = qos::LinkBudget{o.link_budget_bytes, o.link_budget_period_ms};
+  qos::Participant participant(part);
   robot_agent::KeyframePublisherOptions popt;
   popt.robot_id = o.common.robot_id;
   popt.encoding.compact = o.compact;
+  popt.use_link_budget = o.link_budget_bytes > 0;
   KeyframePublisher publisher(participant, popt);
 
   nlohmann::json report = {{"role", "publish-keyframes"}, {"transport", o.common.transport}};
@@ -51,6 +96,8 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   report["bytes"] = s.bytes_published;
   report["write_failures"] = s.write_failures;
   report["acknowledged"] = acked;
+  report["link_budget_bytes"] = o.link_budget_bytes;
+  report["link_budget_period_ms"] = o.link_budget_period_ms;
   report["matched_readers"] = s.events.matched_readers;
   if (!o.ready.empty()) write_file_atomically(o.ready, report.dump());
   if (o.hold_s > 0) report["stopped_by_signal"] = wait_for_stop_signal(seconds(o.hold_s));
@@ -71,7 +118,15 @@ int receive_keyframes(const ReceiveKeyframesOptions& o) {
     if (dump.is_open()) append_dump_line(dump, raw);
   };
 
-  qos::Participant participant(participant_options(o.common, "probe-keyframe-sub"));
+  qos::ParticipantOptions part = participant_options(o.common, "probe-keyframe-sub");
+  const auto wire = std::make_shared<WireCounter>(
+      std::chrono::milliseconds(static_cast<std::int64_t>(std::llround(o.window_ms))));
+  if (o.count_wire) {
+    if (part.transport.kind != qos::TransportKind::kUdp)
+      throw std::invalid_argument("--count-wire needs --transport udp");
+    part.wrap_udp_transport = [wire](auto udp) { return counting_transport(std::move(udp), wire); };
+  }
+  qos::Participant participant(part);
   KeyframeSubscriber subscriber(participant, {}, handler);
   const auto all_in = [&](const robot_agent::KeyframeSubscriberStats& s) { return s.received >= o.expect; };
   const bool complete = subscriber.wait_for(all_in, seconds(o.timeout_s));
@@ -114,6 +169,15 @@ int receive_keyframes(const ReceiveKeyframesOptions& o) {
                             {"count", latencies_ms.size()}};
   }
   std::cout << report.dump() << std::endl;
+  if (!o.report.empty()) {
+    nlohmann::json full = report;
+    {
+      const std::lock_guard lock(mutex);
+      full["latency_ms"] = latency_summary(latencies_ms);
+    }
+    if (o.count_wire) full["wire"] = wire_report(*wire);
+    write_file_atomically(o.report, full.dump(1) + "\n");
+  }
   return complete && lost_ok && s.rejected == 0 ? 0 : 1;
 }
 

@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
   pub->add_option("--dump", pk.dump);
   pub->add_option("--ready-file", pk.ready);
   pub->add_option("--hold-s", pk.hold_s);
+  pub->add_option("--link-budget-bytes", pk.link_budget_bytes, "0 = no flow controller");
+  pub->add_option("--link-budget-period-ms", pk.link_budget_period_ms);
 
   speleo::probe::ReceiveKeyframesOptions rk;
   CLI::App* sub = app.add_subcommand("receive-keyframes", "receive and validate keyframes");
@@ -44,6 +46,29 @@ int main(int argc, char** argv) {
   sub->add_option("--dump", rk.dump);
   sub->add_flag("--until-writer-lost", rk.until_writer_lost);
   sub->add_option("--lost-timeout-s", rk.lost_timeout_s);
+  sub->add_option("--report", rk.report, "write the full report (JSON) here");
+  sub->add_flag("--count-wire", rk.count_wire, "UDP: count user-traffic datagrams per window");
+  sub->add_option("--window-ms", rk.window_ms)->check(CLI::PositiveNumber);
+
+  speleo::probe::BenchOptions bl;
+  CLI::App* blat = app.add_subcommand("bench-latency", "keyframe latency, publisher -> receiver processes");
+  speleo::probe::BenchOptions bt;
+  bt.count = 150;
+  bt.rate_hz = 0.0;
+  bt.transports = {"udp"};
+  CLI::App* bthr = app.add_subcommand("bench-throughput", "keyframe throughput under the link budget");
+  for (auto [cmd, b] : {std::pair{blat, &bl}, std::pair{bthr, &bt}}) {
+    cmd->add_option("--domain", b->domain_id)->check(CLI::Range(0, 232));
+    cmd->add_option("--transports", b->transports)->check(CLI::IsMember({"udp", "shm"}));
+    cmd->add_option("--count", b->count);
+    cmd->add_option("--components", b->components);
+    cmd->add_option("--rate-hz", b->rate_hz);
+    cmd->add_option("--link-budget-bytes", b->link_budget_bytes);
+    cmd->add_option("--link-budget-period-ms", b->link_budget_period_ms);
+    cmd->add_option("--window-ms", b->window_ms);
+    cmd->add_option("--work-dir", b->work_dir);
+    cmd->add_option("--output", b->output, "results file (JSON)")->required();
+  }
 
   speleo::probe::PublishOdometryOptions po;
   CLI::App* odo = app.add_subcommand("publish-odometry", "publish odometry, then fall silent");
@@ -66,6 +91,8 @@ int main(int argc, char** argv) {
     if (*sub) return speleo::probe::receive_keyframes(rk);
     if (*odo) return speleo::probe::publish_odometry(po);
     if (*watch) return speleo::probe::watch_odometry(wo);
+    if (*blat) return speleo::probe::bench_latency(bl);
+    if (*bthr) return speleo::probe::bench_throughput(bt);
   } catch (const std::exception& e) {
     std::cerr << "speleo-dds-probe: " << e.what() << '\n';
     return 2;

@@ -5,6 +5,7 @@
 /// profiles/speleo_qos.xml for why).
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -71,6 +72,11 @@ struct ParticipantOptions {
   /// unmatched). Fast DDS's default is 20 s; a killed robot should be noticed in seconds.
   double lease_duration_s = 3.0;
   double lease_announcement_s = 0.5;
+  /// Benchmarks and tests: when set, the UDP transport descriptor built from `transport` is passed through
+  /// this and the result is used instead (e.g. a ChainingTransport that counts the datagrams on the wire).
+  std::function<std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface>(
+      std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface>)>
+      wrap_udp_transport;
 
   /// @throws std::invalid_argument naming the first field out of range.
   void validate() const;
