@@ -1,4 +1,34 @@
-# Mothership tests (issue 5): unit tests of the fusion library and real-process tests of speleo-mothership.
+# Mothership tests (issue 5), label "mothership":
+#  - test_mothership_unit: the DDS-free core (reduction, map, journal, codec, exports, options) against
+#    closed forms, brute force and OctoMap's own reader;
+#  - test_mothership_process: real speleo-mothership processes fed by speleo-mothership-test-publisher over
+#    DDS (bad keyframes, SIGKILL and journal replay), each test in its own domain id (60-69).
+find_package(octomap REQUIRED)
+find_package(CLI11 REQUIRED)
+
+file(GLOB unit_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp")
+add_executable(test_mothership_unit ${unit_srcs})
+target_include_directories(test_mothership_unit SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+target_link_libraries(test_mothership_unit PRIVATE speleo_test_support GTest::gtest_main speleo::mothership_core
+                                                   ${OCTOMAP_LIBRARIES} speleo_warnings)
+gtest_discover_tests(test_mothership_unit DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "mothership" TIMEOUT 120)
+
+if(TARGET speleo_mothership)
+  file(GLOB publisher_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/publisher/*.cpp")
+  add_executable(speleo-mothership-test-publisher ${publisher_srcs})
+  target_link_libraries(speleo-mothership-test-publisher PRIVATE speleo::idl speleo::qos CLI11::CLI11
+                                                                 speleo_warnings)
+
+  file(GLOB process_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/process/*.cpp"
+       "${CMAKE_SOURCE_DIR}/tests/integration/child_process.cpp")
+  add_executable(test_mothership_process ${process_srcs})
+  target_include_directories(test_mothership_process PRIVATE "${CMAKE_SOURCE_DIR}/tests/integration")
+  target_link_libraries(test_mothership_process PRIVATE speleo_test_support GTest::gtest_main
+                                                        speleo::mothership_core nlohmann_json::nlohmann_json
+                                                        speleo_warnings)
+  add_dependencies(test_mothership_process speleo-mothership speleo-mothership-test-publisher)
+  gtest_discover_tests(test_mothership_process DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "mothership" TIMEOUT 120)
+endif()
 
 # The dashboard's static server and browser tests.
 add_subdirectory(dashboard)

@@ -1,0 +1,99 @@
+#pragma once
+/// @file mothership_service.hpp
+/// @brief speleo-mothership's DDS side: subscribes to speleo/keyframes (every robot, found at run time,
+/// transient-local history through speleo_keyframe_reader) and speleo/odometry, feeds the fusion core,
+/// exports on a period and on demand, and offers map products to the relay on speleo/map_products.
+///
+/// Map products (speleo::MapProduct, source_id = mothership.id, product_id 0, 1, 2, ... per run):
+///  - DATA_KEYFRAME: one per fused keyframe, payload = speleo::gmm::encode_compact of the keyframe in the
+///    mission frame (68 + 17 K bytes, one chunk), robot_id / robot_sequence = the keyframe's, priority
+///    products.keyframe_priority, deadline_ns = stamp_ns + products.keyframe_deadline_s.
+///  - DATA_MAP_SUMMARY: every products.summary_period_s, payload = map.sgmm (map_codec.hpp) split into
+///    60,000-byte chunks (chunk_index / chunk_count, total_bytes), robot_id 0, robot_sequence = the number of
+///    fused keyframes, priority products.summary_priority, deadline stamp + products.summary_deadline_s.
+/// Products are written from their own thread (a full writer history blocks for up to 1 s; fusion never
+/// waits).
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "speleo/mothership/exporter.hpp"
+#include "speleo/mothership/fusion_core.hpp"
+#include "speleo/mothership/mothership_options.hpp"
+
+namespace speleo::mothership {
+
+/// @brief Counters of the DDS side (summary.json "service").
+struct ServiceCounters {
+  std::uint64_t samples = 0;
+  std::uint64_t fused = 0;
+  std::uint64_t duplicates = 0;
+  std::uint64_t rejected = 0;
+  std::uint64_t journal_failures = 0;
+  std::uint64_t odometry_samples = 0;
+  std::uint64_t products_written = 0;
+  std::uint64_t product_chunks_written = 0;
+  std::uint64_t product_write_failures = 0;
+  std::uint64_t exports = 0;
+  std::uint64_t export_failures = 0;
+};
+
+class MothershipService {
+ public:
+  /// Replays the journal, creates the DDS entities, writes a first export.
+  /// @throws std::runtime_error / std::invalid_argument when something cannot be set up.
+  explicit MothershipService(const MothershipOptions& options);
+  ~MothershipService();
+  MothershipService(const MothershipService&) = delete;
+  MothershipService& operator=(const MothershipService&) = delete;
+
+  /// Runs until request_stop(); exports every period, on request_export(), and once more at the end.
+  /// Returns the exit code (0, or 1 when the final export failed).
+  [[nodiscard]] int run();
+  void request_stop();
+  void request_export();
+
+  [[nodiscard]] ServiceCounters counters() const;
+
+ private:
+  class Dds;  // the DDS entities (mothership_service.cpp), kept out of this header
+  struct Product;
+
+  void on_keyframe(const IncomingKeyframe& kf);
+  void on_odometry(std::uint32_t robot_id, std::uint64_t stamp_ns,
+                   const Eigen::Vector3f& position_robot_frame);
+  [[nodiscard]] bool export_now();
+  void queue_keyframe_product(const IncomingKeyframe& kf, const gmm::KeyframeGmm& mission);
+  void queue_summary_product(const CoreSnapshot& snapshot);
+  void product_loop();
+  [[nodiscard]] ServiceState service_state() const;
+
+  MothershipOptions options_;
+  FusionCore core_;
+  Exporter exporter_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+
+  mutable std::mutex mutex_;  // counters, trajectories, flags
+  std::condition_variable wake_;
+  bool stop_ = false;
+  bool export_requested_ = false;
+  ServiceCounters counters_;
+  std::map<std::uint32_t, std::vector<TrajectoryPoint>> trajectories_;
+
+  std::mutex product_mutex_;
+  std::condition_variable product_wake_;
+  std::deque<std::unique_ptr<Product>> products_;
+  bool product_stop_ = false;
+  std::uint64_t next_product_id_ = 0;
+
+  std::unique_ptr<Dds> dds_;
+  std::thread product_thread_;
+};
+
+}  // namespace speleo::mothership

@@ -1,0 +1,191 @@
+/// @file journal.cpp
+/// @brief Journal records, CRC-32, replay with tail truncation, fsync'd appends.
+
+#include "speleo/mothership/journal.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include "speleo/gmm/wire_size.hpp"
+#include "speleo/io/atomic_file.hpp"
+
+namespace speleo::mothership {
+namespace {
+
+constexpr std::array<std::uint8_t, 4> kMagic = {'S', 'P', 'L', 'J'};
+constexpr std::uint32_t kVersion = 1;
+constexpr std::size_t kHeaderBytes = 16;
+constexpr std::size_t kRecordHeaderBytes = 8;
+constexpr std::size_t kPayloadFixedBytes = 4 + 8 + 8 + 8;
+
+[[nodiscard]] std::array<std::uint32_t, 256> make_table() {
+  std::array<std::uint32_t, 256> t{};
+  for (std::uint32_t i = 0; i < 256; ++i) {
+    std::uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    t[i] = c;
+  }
+  return t;
+}
+
+void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+void put_u64(std::vector<std::uint8_t>& out, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+[[nodiscard]] std::uint64_t get_le(const std::uint8_t* p, int bytes) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v |= static_cast<std::uint64_t>(p[i]) << (8 * i);
+  return v;
+}
+
+[[nodiscard]] std::string sys_error(const std::filesystem::path& path, const std::string& step) {
+  return path.string() + ": " + step + ": " + std::strerror(errno);
+}
+
+bool write_all(int fd, const std::uint8_t* data, std::size_t n) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, data, n);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    data += w;
+    n -= static_cast<std::size_t>(w);
+  }
+  return true;
+}
+
+}  // namespace
+
+std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
+  static const std::array<std::uint32_t, 256> table = make_table();
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (const std::uint8_t b : bytes) c = table[(c ^ b) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+std::vector<std::uint8_t> encode_record_payload(const JournalRecord& r) {
+  const std::vector<std::uint8_t> paper = gmm::encode_paper(r.keyframe);
+  std::vector<std::uint8_t> out;
+  out.reserve(kPayloadFixedBytes + paper.size());
+  put_u32(out, r.robot_id);
+  put_u64(out, r.sequence_number);
+  put_u64(out, r.stamp_ns);
+  put_u64(out, r.bytes_received);
+  out.insert(out.end(), paper.begin(), paper.end());
+  return out;
+}
+
+Journal::Journal(const std::filesystem::path& path, bool fsync_each, const Replay& replay)
+    : path_(path), fsync_each_(fsync_each) {
+  std::string bytes;
+  const bool exists = std::filesystem::exists(path);
+  if (exists) bytes = io::read_file(path);
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(sys_error(path, "open"));
+  const auto* data = reinterpret_cast<const std::uint8_t*>(bytes.data());
+  if (bytes.size() < kHeaderBytes) {
+    // New (or torn while its header was written): start afresh with a header.
+    if (!bytes.empty()) {
+      report_.dropped_bytes = bytes.size();
+      report_.tail_problem = "journal header torn (" + std::to_string(bytes.size()) + " bytes)";
+      if (::ftruncate(fd_, 0) != 0) throw std::runtime_error(sys_error(path, "truncate"));
+    }
+    std::vector<std::uint8_t> header(kMagic.begin(), kMagic.end());
+    put_u32(header, kVersion);
+    put_u64(header, 0);
+    if (!write_all(fd_, header.data(), header.size()) || ::fsync(fd_) != 0)
+      throw std::runtime_error(sys_error(path, "write header"));
+    size_ = kHeaderBytes;
+    report_.good_bytes = size_;
+    return;
+  }
+  if (std::memcmp(data, kMagic.data(), 4) != 0 || get_le(data + 4, 4) != kVersion) {
+    ::close(fd_);
+    throw std::runtime_error(path.string() + ": not a speleo mothership journal (bad magic or version)");
+  }
+  std::size_t at = kHeaderBytes;
+  while (at < bytes.size()) {
+    const std::string where = "record " + std::to_string(report_.records) + " at byte " + std::to_string(at);
+    if (bytes.size() - at < kRecordHeaderBytes) {
+      report_.tail_problem = where + ": torn record header";
+      break;
+    }
+    const std::uint64_t len = get_le(data + at, 4);
+    const auto crc = static_cast<std::uint32_t>(get_le(data + at + 4, 4));
+    if (len > bytes.size() - at - kRecordHeaderBytes) {
+      report_.tail_problem = where + ": torn payload (" + std::to_string(len) + " bytes announced)";
+      break;
+    }
+    const std::span<const std::uint8_t> payload(data + at + kRecordHeaderBytes, len);
+    if (crc32(payload) != crc) {
+      report_.tail_problem = where + ": CRC mismatch";
+      break;
+    }
+    if (len < kPayloadFixedBytes) {
+      report_.tail_problem = where + ": payload too short";
+      break;
+    }
+    gmm::DecodeResult kf = gmm::decode_paper(payload.subspan(kPayloadFixedBytes));
+    if (!kf) {
+      report_.tail_problem = where + ": keyframe does not decode: " + kf.error;
+      break;
+    }
+    JournalRecord rec;
+    rec.robot_id = static_cast<std::uint32_t>(get_le(payload.data(), 4));
+    rec.sequence_number = get_le(payload.data() + 4, 8);
+    rec.stamp_ns = get_le(payload.data() + 12, 8);
+    rec.bytes_received = get_le(payload.data() + 20, 8);
+    rec.keyframe = std::move(*kf.value);
+    if (replay) replay(rec);
+    ++report_.records;
+    at += kRecordHeaderBytes + len;
+  }
+  size_ = at;
+  report_.good_bytes = at;
+  report_.dropped_bytes = bytes.size() - at;
+  if (report_.dropped_bytes > 0) {
+    if (::ftruncate(fd_, static_cast<off_t>(at)) != 0 || ::fsync(fd_) != 0)
+      throw std::runtime_error(sys_error(path, "truncate the bad tail"));
+  }
+}
+
+Journal::~Journal() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool Journal::append(const JournalRecord& record, std::string& error) {
+  std::vector<std::uint8_t> payload;
+  try {
+    payload = encode_record_payload(record);
+  } catch (const std::exception& e) {
+    error = path_.string() + ": cannot encode the record: " + e.what();
+    return false;
+  }
+  std::vector<std::uint8_t> out;
+  out.reserve(kRecordHeaderBytes + payload.size());
+  put_u32(out, static_cast<std::uint32_t>(payload.size()));
+  put_u32(out, crc32(payload));
+  out.insert(out.end(), payload.begin(), payload.end());
+  if (!write_all(fd_, out.data(), out.size())) {
+    error = sys_error(path_, "append");
+    // Cut a partly written record off, so the next append starts at a record boundary.
+    if (::ftruncate(fd_, static_cast<off_t>(size_)) != 0) error += " (and truncate failed)";
+    return false;
+  }
+  if (fsync_each_ && ::fdatasync(fd_) != 0) {
+    error = sys_error(path_, "fdatasync");
+    return false;
+  }
+  size_ += out.size();
+  return true;
+}
+
+}  // namespace speleo::mothership
