@@ -13,7 +13,7 @@ namespace speleo::idl {
 
 /// The IDL contract's version (speleo.idl's IDL_VERSION, repeated so code that does not include the
 /// generated header can log it; a static_assert in topics.cpp keeps the two equal).
-inline constexpr std::uint32_t kIdlVersion = 2;
+inline constexpr std::uint32_t kIdlVersion = 3;
 
 /// @brief One topic: its name on the wire, the type name its TypeSupport registers, and the names of the
 /// writer and reader QoS profiles in speleo_qos.xml.
@@ -40,8 +40,15 @@ inline constexpr TopicInfo kOctomapChangeSets{"speleo/octomap_changes", "speleo:
 inline constexpr TopicInfo kMapProducts{"speleo/map_products", "speleo::MapProduct",
                                         "speleo_map_change_writer", "speleo_map_change_reader"};
 
+/// Relay hops: one topic per hop, named kRelayHops.topic + "/" + the hop's name (relay_hop_topic()). The
+/// relay starts from the map-change profiles and sets in C++ what XML cannot: the hop's flow controller
+/// and a deadline period from the mission file.
+inline constexpr TopicInfo kRelayHops{"speleo/relay_hop", "speleo::RelayPacket", "speleo_map_change_writer",
+                                      "speleo_map_change_reader"};
+
 /// Every topic, for tools that list or check them.
-inline constexpr std::array<TopicInfo, 7> kAllTopics{
-    kKeyframes, kOdometry, kTrajectories, kRobotStatus, kOgChangeSets, kOctomapChangeSets, kMapProducts};
+inline constexpr std::array<TopicInfo, 8> kAllTopics{kKeyframes,   kOdometry,     kTrajectories,
+                                                     kRobotStatus, kOgChangeSets, kOctomapChangeSets,
+                                                     kMapProducts, kRelayHops};
 
 }  // namespace speleo::idl
