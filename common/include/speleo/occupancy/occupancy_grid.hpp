@@ -183,9 +183,16 @@ class OccupancyGrid {
 
  private:
   enum Mark : std::uint8_t { kNone = 0, kFree = 1, kHit = 2 };
-  /// Marks the voxels of one ray (not its end) free: prepared for the batched walk when its origin and end
-  /// neighbourhood lie in the window, else traced here with clipping.
-  void add_ray(const Eigen::Vector3f& origin, const Eigen::Vector3f& end, bool origin_inside);
+  /// A batch from an origin in the window: rays whose end's 3x3x3 lies in the window are set up for the
+  /// batched walk, the others traced with clipping. Records the hits.
+  void insert_from_inside(const Eigen::Vector3f& origin, std::span<const Eigen::Vector3f> points,
+                          const InsertOptions& options, InsertStats& stats);
+  /// A batch from an origin outside the window: every ray traced with clipping. Records the hits.
+  void insert_from_outside(const Eigen::Vector3f& origin, std::span<const Eigen::Vector3f> points,
+                           const InsertOptions& options, InsertStats& stats);
+  /// Lattice keys of @p p; false when one lies beyond +-kMaxLatticeKey.
+  bool keys_in_range(const Eigen::Vector3f& p, std::int32_t key[3]) const;
+  /// Marks the voxels the ray traverses (not its end) inside the window.
   void trace_clipped(const Eigen::Vector3f& origin, const Eigen::Vector3f& end);
   void walk_prepared();
   void extend_box(std::uint32_t x, std::uint32_t y, std::uint32_t z);
