@@ -59,7 +59,7 @@ speleo_test_suite(unit/planning LIBS speleo::planning)
 add_subdirectory(integration)
 
 # Baselines of the paper's evaluation (OG, OctoMap, fidelity) and `speleo-bench evaluate` as a subprocess.
-speleo_test_suite(unit/baselines LIBS speleo::baselines speleo::io nlohmann_json::nlohmann_json)
+speleo_test_suite(unit/baselines LIBS speleo::baselines speleo::io speleo::sim nlohmann_json::nlohmann_json)
 if(TARGET test_unit_baselines)
   add_dependencies(test_unit_baselines speleo-bench)
 endif()
