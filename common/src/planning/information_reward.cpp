@@ -77,26 +77,28 @@ InformationReward::InformationReward(const occupancy::OccupancyGrid& grid, const
     : grid_(&grid),
       sensor_(sensor),
       options_(options),
-      csqmi_((options.validate(), options.sigma), options.truncation_sigmas),
-      probability_(grid.size(), -1.0f) {
+      csqmi_((options.validate(), options.sigma), options.truncation_sigmas) {
   sensor_.validate();
   directions_ = sensor_.beam_directions();
+  table_lo_ = grid.clamp_min_log_odds();
+  table_hi_ = grid.clamp_max_log_odds();
+  const auto size = static_cast<std::size_t>(std::ceil((table_hi_ - table_lo_) * table_scale_)) + 2;
+  table_.resize(size);
+  for (std::size_t k = 0; k < size; ++k) {
+    table_[k] =
+        1.0 / (1.0 + std::exp(-(static_cast<double>(table_lo_) + static_cast<double>(k) / table_scale_)));
+  }
 }
 
-double InformationReward::probability(std::uint32_t index) const {
-  float& cached = probability_[index];
-  if (cached >= 0.0f) return cached;
-  const float l = grid_->log_odds(index);
-  double p;
-  if (options_.clamped_cells_known && l <= grid_->clamp_min_log_odds()) {
-    p = 0.0;
-  } else if (options_.clamped_cells_known && l >= grid_->clamp_max_log_odds()) {
-    p = 1.0;
-  } else {
-    p = 1.0 / (1.0 + std::exp(-static_cast<double>(l)));
-  }
-  cached = static_cast<float>(p);
-  return cached;
+double InformationReward::probability_of(float l) const {
+  if (options_.clamped_cells_known && l <= table_lo_) return 0.0;
+  if (options_.clamped_cells_known && l >= table_hi_) return 1.0;
+  if (l == 0.0f) return 0.5;
+  if (!(l > table_lo_ && l < table_hi_)) return 1.0 / (1.0 + std::exp(-static_cast<double>(l)));
+  const double x = (static_cast<double>(l) - static_cast<double>(table_lo_)) * table_scale_;
+  const auto k = static_cast<std::size_t>(x);
+  const double f = x - static_cast<double>(k);
+  return table_[k] + f * (table_[k + 1] - table_[k]);
 }
 
 double InformationReward::trace(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const {
@@ -120,19 +122,30 @@ double InformationReward::trace(const Eigen::Vector3d& origin, const Eigen::Vect
     t_max[i] = (boundary - origin[i]) / dir[i];
     t_delta[i] = res / std::abs(dir[i]);
   }
+  // Walk cell coordinates and the linear index together (the segment lies in the window, up to rounding).
+  const std::span<const float> values = grid_->values();
+  const occupancy::GridDims& dims = grid_->dims();
+  const std::int64_t stride[3] = {1, static_cast<std::int64_t>(dims[0]),
+                                  static_cast<std::int64_t>(dims[0]) * static_cast<std::int64_t>(dims[1])};
+  occupancy::VoxelKey cell = key - grid_->offset();
+  const auto inside = [&](int axis) {
+    return cell[axis] >= 0 && cell[axis] < static_cast<std::int32_t>(dims[axis]);
+  };
+  if (!inside(0) || !inside(1) || !inside(2)) return t1;
+  std::int64_t index = cell.x() + stride[1] * cell.y() + stride[2] * cell.z();
   double t_in = t0;
   while (t_in < t1) {
     const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     const double t_out = std::min(t_max[axis], t1);
-    const auto index = grid_->index_of_key(key);
-    if (!index) break;  // rounding at the window's edge
-    const double p = probability(*index);
+    const double p = probability_of(values[static_cast<std::size_t>(index)]);
     p_.push_back(p);
     d_.push_back(0.5 * (t_in + t_out));
-    idx_.push_back(*index);
+    idx_.push_back(static_cast<std::uint32_t>(index));
     if (p >= 1.0) break;  // a certain hit: nothing beyond matters
     t_in = t_out;
-    key[axis] += step[axis];
+    cell[axis] += step[axis];
+    if (!inside(axis)) break;  // rounding at the window's edge
+    index += step[axis] * stride[axis];
     t_max[axis] += t_delta[axis];
   }
   return t1;

@@ -76,8 +76,9 @@ struct InformationStats {
   std::size_t cells = 0;          ///< cells entered into CSQMI sums
 };
 
-/// @brief CSQMI of the sensor over one grid. Keeps a reference to the grid, which must outlive it and not
-/// change meanwhile (probabilities are cached).
+/// @brief CSQMI of the sensor over one grid. Keeps a reference to the grid, which must outlive it.
+/// Probabilities come from a table of the logistic function over the grid's clamping range (1/1024
+/// log-odds steps, linear interpolation: error below 1e-7), computed exactly outside it.
 class InformationReward {
  public:
   /// @throws std::invalid_argument when the sensor model or options are invalid.
@@ -101,7 +102,11 @@ class InformationReward {
   /// The sensor poses along() uses.
   [[nodiscard]] std::vector<geometry::Pose> view_poses(const MotionPrimitive& primitive) const;
 
-  [[nodiscard]] double probability(std::uint32_t index) const;
+  [[nodiscard]] double probability(std::uint32_t index) const {
+    return probability_of(grid_->log_odds(index));
+  }
+  /// The probability the reward uses for log-odds @p l (saturated values certain when so configured).
+  [[nodiscard]] double probability_of(float l) const;
   [[nodiscard]] const InformationStats& stats() const { return stats_; }
   [[nodiscard]] const DepthSensorModel& sensor() const { return sensor_; }
   [[nodiscard]] const InformationOptions& options() const { return options_; }
@@ -116,7 +121,9 @@ class InformationReward {
   InformationOptions options_;
   std::vector<Eigen::Vector3d> directions_;  // optical frame
   CsqmiBeam csqmi_;
-  mutable std::vector<float> probability_;  // cache, < 0: not computed yet
+  float table_lo_ = 0.0f, table_hi_ = 0.0f;  // the table's log-odds range
+  double table_scale_ = 1024.0;              // entries per unit log-odds
+  std::vector<double> table_;                // logistic(table_lo_ + k / table_scale_)
   mutable std::vector<double> p_, d_;
   mutable std::vector<std::uint32_t> idx_;
   InformationStats stats_;
