@@ -90,9 +90,15 @@
          ODOMETRY (speleo/odometry): 10 Hz poses. Only the newest matters; a repaired old pose is worse than
          the next fresh one, and repair traffic would eat the map's link budget, so:
          - BEST_EFFORT, VOLATILE, KEEP_LAST 1.
-         - DEADLINE 100 ms (the 10 Hz period): on_offered_deadline_missed / on_requested_deadline_missed fire
-           once per silent period and speleo::qos listeners count them: a robot gone quiet is reported,
-           never silent.
+         - DEADLINE 150 ms, publishing at 10 Hz (every 100 ms on an absolute schedule). A deadline equal to
+           the period (100 ms) counts every late wake-up of the publishing thread as a miss: on an exact
+           100 ms schedule about every other period was reported missed on this shared 2-core host, and the
+           earlier work-around (publishing every 95 ms) only moved the threshold to 5 ms of jitter. 150 ms
+           is one period plus half a period of jitter allowance: a miss now means a pose really went
+           missing (one sample lost or late by half a period, or a stalled robot), and zero misses in a
+           healthy run. on_offered_deadline_missed / on_requested_deadline_missed fire once per 150 ms of
+           silence and speleo::qos listeners count them; speleo-robot counts a peer's misses only while
+           that peer is alive (robot_agent/peer_monitor.hpp).
          ================================================================================================= -->
     <data_writer profile_name="speleo_odometry_writer">
       <topic>
@@ -101,7 +107,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>150000000</nanosec></period></deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration><sec>2</sec><nanosec>0</nanosec></lease_duration>
@@ -110,8 +116,8 @@
       </qos>
     </data_writer>
 
-    <!-- The reader's deadline must be >= the writer's (100 ms) to match; equal, so a reader notices one
-         missing pose period. -->
+    <!-- The reader's deadline must be >= the writer's (150 ms) to match; equal. The 2 s liveliness lease is
+         how a robot notices a killed peer (robot_agent/peer_monitor.hpp). -->
     <data_reader profile_name="speleo_odometry_reader">
       <topic>
         <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -119,7 +125,7 @@
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
-        <deadline><period><sec>0</sec><nanosec>100000000</nanosec></period></deadline>
+        <deadline><period><sec>0</sec><nanosec>150000000</nanosec></period></deadline>
         <liveliness>
           <kind>AUTOMATIC</kind>
           <lease_duration><sec>2</sec><nanosec>0</nanosec></lease_duration>
