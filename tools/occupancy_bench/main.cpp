@@ -24,6 +24,7 @@
 
 #include "speleo/geometry/pose.hpp"
 #include "speleo/gmm/em_fit.hpp"
+#include "speleo/occupancy/gmm_sampler.hpp"
 #include "speleo/occupancy/gmm_update.hpp"
 #include "speleo/occupancy/occupancy_grid.hpp"
 #include "speleo/sensors/pinhole_camera.hpp"
@@ -128,7 +129,7 @@ Decisions compare(const OccupancyGrid& grid, const octomap::OcTree& tree) {
 }
 
 struct Options {
-  std::vector<double> resolutions = {0.05, 0.1};
+  std::vector<double> resolutions = {0.05, 0.1, 0.2};
   int frames = 2;
   int repeats = 5;
   int components = 100;
@@ -249,7 +250,7 @@ int run(const Options& opt) {
     for (Frame& f : frames) {
       f.mixture = fitter.fit(f.points).mixture;
       // The same points ours will sample (same seed, same order), handed to OctoMap ready-made.
-      f.points = f.mixture.sample(f.mixture.support_size(), rng);
+      f.points = speleo::occupancy::GmmSampler(f.mixture).sample(f.mixture.support_size(), rng);
       f.cloud = to_octomap(f.points);
     }
     nlohmann::json samples = nlohmann::json::array();

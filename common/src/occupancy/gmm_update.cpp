@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "speleo/occupancy/gmm_sampler.hpp"
+
 namespace speleo::occupancy {
 
 void GmmUpdateOptions::validate() const {
@@ -24,7 +26,7 @@ GmmUpdateStats update_from_gmm(OccupancyGrid& grid, const gmm::GaussianMixture& 
   std::size_t count = mixture.support_size() > 0 ? mixture.support_size() : options.points_without_support;
   if (options.max_points > 0) count = std::min(count, options.max_points);
   if (mixture.empty() || count == 0) return stats;
-  const std::vector<Eigen::Vector3f> points = mixture.sample(count, rng);
+  const std::vector<Eigen::Vector3f> points = GmmSampler(mixture).sample(count, rng);
   stats.points_sampled = points.size();
   InsertOptions insert;
   insert.max_range = options.max_range;

@@ -31,8 +31,9 @@ struct GmmUpdateStats {
   InsertStats insert;
 };
 
-/// Samples the mixture's support size of points (capped by options) and inserts them as one batch of rays
-/// from @p sensor_origin (OccupancyGrid::insert_points). The mixture and origin are in the grid's frame.
+/// Samples the mixture's support size of points (capped by options; GmmSampler) and inserts them as one batch
+/// of rays from @p sensor_origin (OccupancyGrid::insert_points). The mixture and origin are in the grid's
+/// frame.
 /// @throws std::invalid_argument on bad options or a covariance that is not positive definite.
 [[nodiscard]] GmmUpdateStats update_from_gmm(OccupancyGrid& grid, const gmm::GaussianMixture& mixture,
                                              const Eigen::Vector3d& sensor_origin, std::mt19937_64& rng,
