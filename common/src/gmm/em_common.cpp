@@ -21,6 +21,8 @@ void EmOptions::validate() const {
   require(std::isfinite(covariance_regularisation) && covariance_regularisation > 0.0,
           "covariance_regularisation", "must be > 0");
   require(kmeans_iterations >= 0, "kmeans_iterations", "must be >= 0");
+  require(block_cells >= 1 && block_cells <= 256, "block_cells", "must be in 1..256");
+  require(coarse_iterations >= 0, "coarse_iterations", "must be >= 0");
   require(std::isfinite(truncation_nats) && truncation_nats > 0.0, "truncation_nats", "must be > 0");
   require(std::isfinite(min_component_points) && min_component_points >= 0.0, "min_component_points",
           "must be >= 0");

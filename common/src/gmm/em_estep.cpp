@@ -11,7 +11,8 @@
 namespace speleo::gmm::detail {
 namespace {
 
-constexpr std::size_t kChunk = 256;  ///< cells per block: a block's score matrix stays in L1/L2
+/// Row stride of the score matrices: the largest block (256 cells) padded to whole SIMD lanes.
+constexpr std::size_t kChunk = 264;
 
 /// e^x for x in [-87, 0], relative error below 3e-6; written so that loops around it vectorise.
 inline float exp_nonpositive(float x) {
@@ -41,7 +42,7 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
                                          std::size_t nc, float truncation, float* __restrict scores,
                                          float* __restrict resp, float* __restrict best,
                                          std::uint32_t* __restrict best_slot, float* __restrict sum,
-                                         MomentSums& sums) {
+                                         std::uint8_t* __restrict live, MomentSums& sums) {
   const std::size_t m = b.count;
   const float* __restrict x = b.x;
   const float* __restrict y = b.y;
@@ -82,14 +83,17 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
   for (std::size_t a = 0; a < nc; ++a) {
     const float* __restrict row = scores + a * kChunk;
     float* __restrict rrow = resp + a * kChunk;
-#pragma omp simd
+    float any = 0.0f;
+#pragma omp simd reduction(max : any)
     for (std::size_t c = 0; c < m; ++c) {
       const float d = row[c] - best[c];
       const float e = exp_nonpositive(d);  // unconditional, so the select below vectorises
       const float r = d > cut ? e : 0.0f;
       rrow[c] = r;
       sum[c] += r;
+      any = std::max(any, r);
     }
+    live[a] = any > 0.0f;  // a candidate truncated away in every cell of the block adds nothing
   }
   BlockOut out;
   for (std::size_t c = 0; c < m; ++c) {
@@ -99,6 +103,7 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
     sum[c] = b.n[c] / sum[c];  // from here on: the cell's weight per unit responsibility
   }
   for (std::size_t a = 0; a < nc; ++a) {
+    if (!live[a]) continue;
     const std::uint32_t k = cand[a];
     const float mx = cs.mx[k], my = cs.my[k], mz = cs.mz[k];
     const float* __restrict rrow = resp + a * kChunk;
@@ -118,6 +123,25 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
     sums.zz[k] += szz;
   }
   return out;
+}
+
+/// flags[j] = 1 when component j's reach box overlaps the box [lo, hi], else 0.
+SPELEO_HOT_CLONES void within_reach(const ComponentsSoa& cs, const float* lo, const float* hi,
+                                    std::uint8_t* __restrict flags) {
+  const std::size_t kn = cs.size();
+  const float* __restrict lx = cs.lo_x.data();
+  const float* __restrict ly = cs.lo_y.data();
+  const float* __restrict lz = cs.lo_z.data();
+  const float* __restrict hx = cs.hi_x.data();
+  const float* __restrict hy = cs.hi_y.data();
+  const float* __restrict hz = cs.hi_z.data();
+  const float bx0 = lo[0], by0 = lo[1], bz0 = lo[2], bx1 = hi[0], by1 = hi[1], bz1 = hi[2];
+#pragma omp simd
+  for (std::size_t j = 0; j < kn; ++j) {
+    const bool overlap =
+        (lx[j] <= bx1) & (hx[j] >= bx0) & (ly[j] <= by1) & (hy[j] >= by0) & (lz[j] <= bz1) & (hz[j] >= bz0);
+    flags[j] = overlap ? 1 : 0;
+  }
 }
 
 }  // namespace
@@ -151,82 +175,126 @@ void MomentSums::reset(std::size_t k) {
   for (auto* v : {&n, &dx, &dy, &dz, &xx, &xy, &xz, &yy, &yz, &zz}) v->assign(k, 0.0);
 }
 
+void GroupedEStep::lay_out(const PointCells& cells) {
+  const std::size_t cn = cells.size();
+  if (best_.size() != cn) throw std::logic_error("GroupedEStep: assignment does not match the cells");
+  // Counting sort of the cells by their assigned component, then one copy into that order.
+  std::uint32_t groups = 0;
+  for (const std::uint32_t b : best_) groups = std::max(groups, b + 1);
+  std::vector<std::uint32_t> start(groups + 1, 0);
+  for (const std::uint32_t b : best_) ++start[b + 1];
+  for (std::uint32_t g = 0; g < groups; ++g) start[g + 1] += start[g];
+  std::vector<std::uint32_t> by_group(cn);
+  {
+    std::vector<std::uint32_t> cursor(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < cn; ++i) by_group[cursor[best_[i]]++] = static_cast<std::uint32_t>(i);
+  }
+  // Blocks: each group split into equal parts of at most block_cells_ cells, each padded to a whole
+  // number of SIMD lanes with copies of its last cell that hold no points (n = 0: they add nothing to
+  // the likelihood or the sums, and the vector loops need no scalar tail).
+  blocks_.clear();
+  groups_.clear();
+  order_.clear();
+  for (std::uint32_t g = 0; g < groups; ++g) {
+    const std::size_t n = start[g + 1] - start[g];
+    const std::size_t parts = (n + block_cells_ - 1) / block_cells_;
+    if (parts > 0) groups_.emplace_back();
+    for (std::size_t p = 0; p < parts; ++p) {
+      const std::size_t a = start[g] + n * p / parts, b = start[g] + n * (p + 1) / parts;
+      BlockSpan span;
+      span.begin = static_cast<std::uint32_t>(order_.size());
+      order_.insert(order_.end(), by_group.begin() + static_cast<std::ptrdiff_t>(a),
+                    by_group.begin() + static_cast<std::ptrdiff_t>(b));
+      span.end = static_cast<std::uint32_t>(order_.size());
+      while (order_.size() % kLanes != 0) order_.push_back(by_group[b - 1]);
+      span.padded_end = static_cast<std::uint32_t>(order_.size());
+      span.group = static_cast<std::uint32_t>(groups_.size() - 1);
+      span.group_first = p == 0;
+      blocks_.push_back(span);
+    }
+  }
+  const std::vector<float>* fields[kFields] = {&cells.mx,  &cells.my,  &cells.mz,  &cells.sxx, &cells.sxy,
+                                               &cells.sxz, &cells.syy, &cells.syz, &cells.szz, &cells.n};
+  for (std::size_t f = 0; f < kFields; ++f) {
+    sorted_[f].resize(order_.size());
+    for (std::size_t s = 0; s < order_.size(); ++s) sorted_[f][s] = (*fields[f])[order_[s]];
+  }
+  for (BlockSpan& b : blocks_) {
+    for (std::size_t s = b.end; s < b.padded_end; ++s) sorted_[kFields - 1][s] = 0.0f;  // n = 0
+    BlockSpan& grp = groups_[b.group];
+    for (int a = 0; a < 3; ++a) {
+      const std::vector<float>& v = sorted_[a];
+      b.lo[a] = *std::min_element(v.begin() + b.begin, v.begin() + b.end);
+      b.hi[a] = *std::max_element(v.begin() + b.begin, v.begin() + b.end);
+      grp.lo[a] = b.group_first ? b.lo[a] : std::min(grp.lo[a], b.lo[a]);
+      grp.hi[a] = b.group_first ? b.hi[a] : std::max(grp.hi[a], b.hi[a]);
+    }
+  }
+  laid_out_ = true;
+}
+
 EStepResult GroupedEStep::run(const PointCells& cells, const ComponentsSoa& cs, float truncation,
                               MomentSums& sums) {
   const std::size_t kn = cs.size();
-  const std::size_t cn = cells.size();
-  if (best_.size() != cn) throw std::logic_error("GroupedEStep: assignment does not match the cells");
+  if (best_.size() != cells.size())
+    throw std::logic_error("GroupedEStep: assignment does not match the cells");
+  if (!laid_out_) lay_out(cells);
   sums.reset(kn);
-  // Group the cells by their best component (counting sort).
-  group_start_.assign(kn + 1, 0);
-  for (std::uint32_t& b : best_) {
-    b = std::min<std::uint32_t>(b, static_cast<std::uint32_t>(kn - 1));  // components may have been dropped
-    ++group_start_[b + 1];
-  }
-  for (std::size_t g = 0; g < kn; ++g) group_start_[g + 1] += group_start_[g];
-  order_.resize(cn);
-  {
-    std::vector<std::uint32_t> cursor(group_start_.begin(), group_start_.end() - 1);
-    for (std::size_t i = 0; i < cn; ++i) order_[cursor[best_[i]]++] = static_cast<std::uint32_t>(i);
-  }
-  block_.resize(10 * kChunk);
   scores_.resize(kn * kChunk);
   resp_.resize(kn * kChunk);
   best_score_.resize(kChunk);
   sum_.resize(kChunk);
   best_slot_.resize(kChunk);
-  const std::vector<const std::vector<float>*> fields = {&cells.mx,  &cells.my,  &cells.mz,  &cells.sxx,
-                                                         &cells.sxy, &cells.sxz, &cells.syy, &cells.syz,
-                                                         &cells.szz, &cells.n};
+  stamp_.assign(kn, 0);
+  reach_.resize(kn);
+  live_.resize(kn);
   EStepResult out;
   float worst = std::numeric_limits<float>::infinity();
-  for (std::size_t g = 0; g < kn; ++g) {
-    const std::size_t begin = group_start_[g], end = group_start_[g + 1];
-    if (begin == end) continue;
-    float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
-                   std::numeric_limits<float>::infinity()};
-    float hi[3] = {-lo[0], -lo[1], -lo[2]};
-    for (std::size_t s = begin; s < end; ++s) {
-      const std::uint32_t i = order_[s];
-      lo[0] = std::min(lo[0], cells.mx[i]), hi[0] = std::max(hi[0], cells.mx[i]);
-      lo[1] = std::min(lo[1], cells.my[i]), hi[1] = std::max(hi[1], cells.my[i]);
-      lo[2] = std::min(lo[2], cells.mz[i]), hi[2] = std::max(hi[2], cells.mz[i]);
+  std::uint32_t stamp = 0;
+  for (std::size_t bi = 0; bi < blocks_.size(); ++bi) {
+    const BlockSpan& blk = blocks_[bi];
+    if (blk.group_first) {  // the group's candidates: every component within reach of its box
+      const BlockSpan& grp = groups_[blk.group];
+      within_reach(cs, grp.lo, grp.hi, reach_.data());
+      group_candidates_.clear();
+      for (std::size_t j = 0; j < kn; ++j) {
+        if (reach_[j] != 0) group_candidates_.push_back(static_cast<std::uint32_t>(j));
+      }
     }
+    const std::size_t s0 = blk.begin, m = blk.end - blk.begin, padded = blk.padded_end - blk.begin;
+    // The block's candidates: each cell's previous best (components may have been dropped since:
+    // indices past the end are clamped), then the group's candidates within reach of the block's box.
+    ++stamp;
     candidates_.clear();
-    candidates_.push_back(static_cast<std::uint32_t>(g));
-    for (std::size_t j = 0; j < kn; ++j) {
-      if (j != g && cs.lo_x[j] <= hi[0] && cs.hi_x[j] >= lo[0] && cs.lo_y[j] <= hi[1] &&
-          cs.hi_y[j] >= lo[1] && cs.lo_z[j] <= hi[2] && cs.hi_z[j] >= lo[2]) {
-        candidates_.push_back(static_cast<std::uint32_t>(j));
+    for (std::size_t s = s0; s < s0 + m; ++s) {
+      const std::uint32_t b = std::min<std::uint32_t>(best_[order_[s]], static_cast<std::uint32_t>(kn - 1));
+      if (stamp_[b] != stamp) stamp_[b] = stamp, candidates_.push_back(b);
+    }
+    for (const std::uint32_t j : group_candidates_) {
+      if (stamp_[j] != stamp && cs.lo_x[j] <= blk.hi[0] && cs.hi_x[j] >= blk.lo[0] &&
+          cs.lo_y[j] <= blk.hi[1] && cs.hi_y[j] >= blk.lo[1] && cs.lo_z[j] <= blk.hi[2] &&
+          cs.hi_z[j] >= blk.lo[2]) {
+        stamp_[j] = stamp, candidates_.push_back(j);
       }
     }
-    for (std::size_t s0 = begin; s0 < end; s0 += kChunk) {
-      const std::size_t m = std::min(kChunk, end - s0);
-      for (std::size_t f = 0; f < fields.size(); ++f) {
-        float* dst = block_.data() + f * kChunk;
-        const std::vector<float>& src = *fields[f];
-        for (std::size_t c = 0; c < m; ++c) dst[c] = src[order_[s0 + c]];
-      }
-      const float* bp = block_.data();
-      const Block b{bp,
-                    bp + kChunk,
-                    bp + 2 * kChunk,
-                    bp + 3 * kChunk,
-                    bp + 4 * kChunk,
-                    bp + 5 * kChunk,
-                    bp + 6 * kChunk,
-                    bp + 7 * kChunk,
-                    bp + 8 * kChunk,
-                    bp + 9 * kChunk,
-                    m};
-      const BlockOut r =
-          process_block(b, cs, candidates_.data(), candidates_.size(), truncation, scores_.data(),
-                        resp_.data(), best_score_.data(), best_slot_.data(), sum_.data(), sums);
-      out.log_likelihood += r.log_likelihood;
-      out.pairs += m * candidates_.size();
-      if (r.worst < worst) worst = r.worst, out.worst_cell = order_[s0 + r.worst_local];
-      for (std::size_t c = 0; c < m; ++c) best_[order_[s0 + c]] = candidates_[best_slot_[c]];
-    }
+    const Block b{sorted_[0].data() + s0,
+                  sorted_[1].data() + s0,
+                  sorted_[2].data() + s0,
+                  sorted_[3].data() + s0,
+                  sorted_[4].data() + s0,
+                  sorted_[5].data() + s0,
+                  sorted_[6].data() + s0,
+                  sorted_[7].data() + s0,
+                  sorted_[8].data() + s0,
+                  sorted_[9].data() + s0,
+                  padded};
+    const BlockOut r =
+        process_block(b, cs, candidates_.data(), candidates_.size(), truncation, scores_.data(), resp_.data(),
+                      best_score_.data(), best_slot_.data(), sum_.data(), live_.data(), sums);
+    out.log_likelihood += r.log_likelihood;
+    out.pairs += m * candidates_.size();
+    if (r.worst < worst) worst = r.worst, out.worst_cell = order_[s0 + r.worst_local];
+    for (std::size_t c = 0; c < m; ++c) best_[order_[s0 + c]] = candidates_[best_slot_[c]];
   }
   out.log_likelihood /= cells.total_points();
   return out;

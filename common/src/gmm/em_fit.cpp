@@ -84,6 +84,7 @@ struct GmmFitter::Workspace {
   detail::ComponentsSoa components;
   detail::MomentSums sums;
   detail::GroupedEStep estep;
+  std::vector<std::uint32_t> parent;  ///< each fine cell's coarse cell
 };
 
 GmmFitter::GmmFitter(const EmOptions& options) : options_(options), ws_(std::make_unique<Workspace>()) {
@@ -98,23 +99,18 @@ FitResult fit_gmm(const sensors::PointCloud& points, const EmOptions& options) {
   return fitter.fit(points);
 }
 
-FitResult GmmFitter::fit(const sensors::PointCloud& points) {
-  const EmOptions& options = options_;
-  detail::check_fit_input(points, options);
-  std::mt19937_64 rng(options.seed);
-  const PointCells& cells = ws_->aggregator.aggregate(points, options.target_cells);
-  if (cells.size() < static_cast<std::size_t>(options.components)) {
-    throw std::invalid_argument("fit: K = " + std::to_string(options.components) +
-                                " exceeds the number of distinct point cells (" +
-                                std::to_string(cells.size()) + ")");
-  }
-  detail::Seeding seeding = detail::seed_from_cells(cells, options, rng);
-  std::vector<Gaussian> comps = std::move(seeding.components);
-  ws_->estep.set_assignment(std::move(seeding.assignment));
-
+/// EM state carried across levels.
+struct GmmFitter::EmRun {
+  std::vector<Gaussian> comps;
   FitResult result;
-  result.points_used = points.size();
-  result.cells = cells.size();
+};
+
+/// Runs EM on @p cells for at most @p max_iterations iterations (or to convergence), starting from
+/// run.comps and the E-step's current assignment.
+void GmmFitter::run_level(const detail::PointCells& cells, int max_iterations, EmRun& run) {
+  const EmOptions& options = options_;
+  std::vector<Gaussian>& comps = run.comps;
+  FitResult& result = run.result;
   const double total = cells.total_points();
   const auto truncation = static_cast<float>(options.truncation_nats);
   const auto reach = static_cast<float>(options.reach_sigmas);
@@ -126,10 +122,11 @@ FitResult GmmFitter::fit(const sensors::PointCloud& points) {
   std::vector<Gaussian> fallback;
   bool on_trial = false;
   int small_steps = 0;
-  for (int it = 0; it < options.max_iterations; ++it) {
+  result.converged = false;
+  for (int it = 0; it < max_iterations; ++it) {
     ws_->components.assign(comps, reach);
     const detail::EStepResult e = ws_->estep.run(cells, ws_->components, truncation, ws_->sums);
-    result.iterations = it + 1;
+    ++result.iterations;
     result.pairs_evaluated += e.pairs;
     if (on_trial && e.log_likelihood < previous) {
       comps.swap(fallback);
@@ -170,7 +167,7 @@ FitResult GmmFitter::fit(const sensors::PointCloud& points) {
     if (converged) {
       comps = std::move(next);
       result.converged = true;
-      break;
+      return;
     }
     on_trial = options.overrelaxation && eta > 1.0 && next.size() == comps.size();
     if (on_trial) {
@@ -182,6 +179,46 @@ FitResult GmmFitter::fit(const sensors::PointCloud& points) {
     eta = options.overrelaxation ? std::min(eta * options.overrelaxation_growth, options.overrelaxation_max)
                                  : 1.0;
   }
+  // The cap was reached on a trial step: its likelihood is unchecked, the plain EM update is safe.
+  if (on_trial) comps.swap(fallback);
+}
+
+FitResult GmmFitter::fit(const sensors::PointCloud& points) {
+  const EmOptions& options = options_;
+  detail::check_fit_input(points, options);
+  std::mt19937_64 rng(options.seed);
+  const PointCells& cells = ws_->aggregator.aggregate(points, options.target_cells);
+  if (cells.size() < static_cast<std::size_t>(options.components)) {
+    throw std::invalid_argument("fit: K = " + std::to_string(options.components) +
+                                " exceeds the number of distinct point cells (" +
+                                std::to_string(cells.size()) + ")");
+  }
+  // Coarse-to-fine: seed and run the first iterations on coarser cells (a quarter of the work per
+  // iteration), then go on from there on the fine cells, each starting in its coarse cell's group.
+  const bool two_levels = options.coarse_cells > 0 && options.coarse_iterations > 0 &&
+                          cells.voxel_size > 0.0 && options.coarse_cells < cells.size();
+  const PointCells* coarse = nullptr;
+  if (two_levels) {
+    coarse = &ws_->aggregator.coarsen(options.coarse_cells, ws_->parent);
+    if (coarse->size() < static_cast<std::size_t>(options.components)) coarse = nullptr;
+  }
+  ws_->estep.set_block_cells(options.block_cells);
+  EmRun run;
+  run.result.points_used = points.size();
+  run.result.cells = cells.size();
+  detail::Seeding seeding = detail::seed_from_cells(coarse ? *coarse : cells, options, rng);
+  run.comps = std::move(seeding.components);
+  ws_->estep.set_assignment(std::move(seeding.assignment));
+  if (coarse) {
+    run_level(*coarse, options.coarse_iterations, run);
+    const std::vector<std::uint32_t>& coarse_best = ws_->estep.assignment();
+    std::vector<std::uint32_t> fine_best(cells.size());
+    for (std::size_t i = 0; i < cells.size(); ++i) fine_best[i] = coarse_best[ws_->parent[i]];
+    ws_->estep.set_assignment(std::move(fine_best));
+  }
+  run_level(cells, options.max_iterations, run);
+  FitResult result = std::move(run.result);
+  std::vector<Gaussian> comps = std::move(run.comps);
   for (auto& g : comps) g.mean += cells.origin.cast<float>();
   result.dropped = options.components - static_cast<int>(comps.size());
   result.mixture = GaussianMixture(std::move(comps), static_cast<std::uint32_t>(points.size()));

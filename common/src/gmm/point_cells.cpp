@@ -76,17 +76,22 @@ class VoxelTable {
   std::size_t mask_ = 0;
 };
 
-/// Re-bins cells at a voxel size into @p out, combining sums exactly.
-void rebin(const std::vector<CellSums>& in, double size, VoxelTable& table, std::vector<CellSums>& out) {
+/// Re-bins cells at a voxel size into @p out, combining sums exactly; @p parent (when given) receives
+/// the index in @p out of each cell of @p in.
+void rebin(const std::vector<CellSums>& in, double size, VoxelTable& table, std::vector<CellSums>& out,
+           std::vector<std::uint32_t>* parent = nullptr) {
   table.reset(in.size());
   out.clear();
+  if (parent) parent->resize(in.size());
   const double inv = 1.0 / size;
-  for (const CellSums& c : in) {
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const CellSums& c = in[i];
     bool created = false;
     const std::uint32_t idx =
         table.find_or_insert(voxel_key(c.mean(), inv), static_cast<std::uint32_t>(out.size()), created);
     if (created) out.emplace_back();
     out[idx].add(c);
+    if (parent) (*parent)[i] = idx;
   }
 }
 
@@ -125,7 +130,7 @@ constexpr double kMinVoxel = 0.002;  ///< metres: below this a voxel holds one d
 struct CellAggregator::Storage {
   VoxelTable table;
   std::vector<CellSums> cells, spare;
-  PointCells out;
+  PointCells out, coarse;
   double start_size = 0.03;  ///< first-pass voxel size (fixed: the result depends on the input alone)
 };
 
@@ -195,6 +200,24 @@ const PointCells& CellAggregator::aggregate(const sensors::PointCloud& points, s
   }
   to_soa(st.cells, origin, size, st.out);
   return st.out;
+}
+
+const PointCells& CellAggregator::coarsen(std::size_t target_cells, std::vector<std::uint32_t>& parent) {
+  Storage& st = *storage_;
+  const PointCells& fine = st.out;
+  if (fine.voxel_size <= 0.0 || target_cells == 0 || target_cells >= fine.size()) {
+    parent.resize(fine.size());
+    std::iota(parent.begin(), parent.end(), 0u);
+    st.coarse = fine;
+    return st.coarse;
+  }
+  // Cells on a surface scale as 1 / size^2; one re-bin of the fine sums (exact), no second pass over points.
+  const double factor =
+      std::clamp(std::sqrt(static_cast<double>(fine.size()) / static_cast<double>(target_cells)), 1.0, 8.0);
+  const double size = fine.voxel_size * factor;
+  rebin(st.cells, size, st.table, st.spare, &parent);
+  to_soa(st.spare, fine.origin, size, st.coarse);
+  return st.coarse;
 }
 
 PointCells aggregate_points(const sensors::PointCloud& points, std::size_t target_cells) {

@@ -21,6 +21,10 @@
 
 namespace speleo::gmm {
 
+namespace detail {
+struct PointCells;
+}  // namespace detail
+
 struct EmOptions {
   int components = 100;  ///< K
   /// EM iteration cap. Fits usually converge in 30-45 iterations; a time-boxed robot can cap it
@@ -33,10 +37,18 @@ struct EmOptions {
   /// and runs EM on the cells' sufficient statistics (count, mean, covariance): every point counts.
   /// 0 = one cell per point (exact EM on all points, slow).
   std::size_t target_cells = 14000;
+  /// Coarse-to-fine: seeding and the first coarse_iterations EM iterations run on the fine cells merged
+  /// into about coarse_cells coarser ones; EM then goes on (max_iterations more) on the fine cells.
+  /// 0 (either) = one level.
+  std::size_t coarse_cells = 4000;
+  int coarse_iterations = 15;
   int kmeans_iterations = 4;         ///< Lloyd iterations after k-means++ seeding
   int seeding_trials = 3;            ///< greedy k-means++ candidates per centre (1 = plain)
   std::size_t seeding_cells = 2048;  ///< k-means++ and Lloyd run on a random sample of this many cells
-  double truncation_nats = 12.0;     ///< responsibility truncation (see file comment)
+  /// The E-step takes a group's cells in blocks of at most this many (1..256), each block scored
+  /// against the components within reach of its own bounding box (see detail/em_estep.hpp).
+  std::size_t block_cells = 256;
+  double truncation_nats = 12.0;  ///< responsibility truncation (see file comment)
   /// A cell is only evaluated against components whose mean +- reach_sigmas * sigma box (per axis)
   /// overlaps the bounding box of the cells sharing its best component (see detail/em_estep.hpp).
   double reach_sigmas = 3.0;
@@ -82,6 +94,8 @@ class GmmFitter {
 
  private:
   struct Workspace;
+  struct EmRun;
+  void run_level(const detail::PointCells& cells, int max_iterations, EmRun& run);
   EmOptions options_;
   std::unique_ptr<Workspace> ws_;
 };

@@ -1,14 +1,17 @@
 #pragma once
 /// @file em_estep.hpp
-/// @brief The fast fitter's E-step: cells grouped by their best component, each group evaluated only
-/// against the components within reach of it.
+/// @brief The fast fitter's E-step: cells in fixed, spatially compact blocks, each block evaluated
+/// only against the components within reach of it.
 ///
-/// Every iteration the cells are grouped by the component that explained them best in the previous
-/// E-step. A group's candidates are the components whose `reach_sigmas` box (mean ± reach·σ per axis)
-/// overlaps the group's bounding box, plus its own component; a candidate outside that box would give a
-/// cell of the group less than e^(-reach²/2) of its own peak density. Within a group the work is
-/// component-outer, cell-inner over contiguous arrays, so it vectorises without gathers.
+/// When given an assignment (each cell's best component, e.g. from seeding), the E-step copies the
+/// cells once into that order and cuts each component's cells into blocks of at most `block_cells`;
+/// cells never move, so the blocks and their bounding boxes stay valid while the components move, and
+/// no iteration gathers. A block's candidates are the components whose `reach_sigmas` box (mean ±
+/// reach·σ per axis) overlaps the block's bounding box, plus each of its cells' previous best; a
+/// candidate outside that box would give a cell less than e^(-reach²/2) of its own peak density.
+/// Within a block the work is component-outer, cell-inner over contiguous arrays, so it vectorises.
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -42,17 +45,43 @@ struct EStepResult {
 
 class GroupedEStep {
  public:
-  /// Each cell's best component, e.g. from a hard assignment at seeding.
-  void set_assignment(std::vector<std::uint32_t> best) { best_ = std::move(best); }
+  /// Each cell's best component, e.g. from a hard assignment at seeding. The next run() lays the
+  /// cells out in blocks by this assignment; until the next set_assignment() every run() must be
+  /// given the same cells.
+  void set_assignment(std::vector<std::uint32_t> best) {
+    best_ = std::move(best);
+    laid_out_ = false;
+  }
+  /// Each cell's best component at the last E-step (or as set).
   [[nodiscard]] const std::vector<std::uint32_t>& assignment() const { return best_; }
+  /// Cells per block (1..256; each block gets its own bounding box and candidates). Takes effect at
+  /// the next set_assignment().
+  void set_block_cells(std::size_t n) { block_cells_ = std::clamp<std::size_t>(n, 1, 256); }
 
   /// One E-step and the M-step's sums; updates each cell's best component.
   [[nodiscard]] EStepResult run(const PointCells& cells, const ComponentsSoa& cs, float truncation,
                                 MomentSums& sums);
 
  private:
-  std::vector<std::uint32_t> best_, order_, group_start_, candidates_;
-  std::vector<float> block_;  ///< a group's cells, gathered: 10 arrays of the group's size
+  static constexpr std::size_t kFields = 10;  ///< mx my mz sxx sxy sxz syy syz szz n
+  static constexpr std::size_t kLanes = 8;    ///< blocks are padded to a multiple of this many cells
+  struct BlockSpan {
+    std::uint32_t begin = 0, end = 0, padded_end = 0;  ///< in the sorted order
+    float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};        ///< bounding box of the cells' means
+    std::uint32_t group = 0;                           ///< index in groups_
+    bool group_first = false;                          ///< the first block of its group
+  };
+  void lay_out(const PointCells& cells);
+
+  std::size_t block_cells_ = 256;
+  bool laid_out_ = false;
+  std::vector<std::uint32_t> best_;   ///< per cell, in the cells' order
+  std::vector<std::uint32_t> order_;  ///< sorted position -> cell (padding repeats a block's last cell)
+  std::vector<float> sorted_[kFields];
+  std::vector<BlockSpan> blocks_;
+  std::vector<BlockSpan> groups_;  ///< the cells assigned to one component: only the box is used
+  std::vector<std::uint32_t> candidates_, group_candidates_, stamp_;
+  std::vector<std::uint8_t> reach_, live_;
   std::vector<float> scores_, resp_, best_score_, sum_;
   std::vector<std::uint32_t> best_slot_;
 };

@@ -8,6 +8,7 @@
 /// point: the within-cell covariance enters both the E-step and the M-step, so covariances do not shrink.
 
 #include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <vector>
 
@@ -39,6 +40,12 @@ class CellAggregator {
   CellAggregator& operator=(CellAggregator&&) noexcept;
   /// See aggregate_points(); the result stays valid until the next call.
   [[nodiscard]] const PointCells& aggregate(const sensors::PointCloud& points, std::size_t target_cells);
+  /// The cells of the last aggregate() merged into coarser voxels (about @p target_cells of them; a
+  /// whole multiple of the fine voxel is not required: each fine cell goes to the coarse voxel holding
+  /// its mean, sums combined exactly). @p parent receives each fine cell's coarse cell. When the fine
+  /// cells are single points or already at most @p target_cells, the coarse cells are the fine ones.
+  /// Valid until the next aggregate() or coarsen().
+  [[nodiscard]] const PointCells& coarsen(std::size_t target_cells, std::vector<std::uint32_t>& parent);
 
  public:
   struct Storage;  ///< (opaque)
