@@ -46,3 +46,8 @@ target_link_libraries(speleo_static_server PRIVATE nlohmann_json::nlohmann_json 
 add_library(speleo::static_server ALIAS speleo_static_server)
 # The dashboard page (npm + esbuild into BUILD/mothership/dashboard/dist, when node and npm exist).
 add_subdirectory(dashboard)
+if(TARGET speleo-mothership)  # speleo-mothership --serve PORT: the dashboard, by default the build tree's page
+  target_link_libraries(speleo-mothership PRIVATE speleo::static_server)
+  target_compile_definitions(speleo-mothership PRIVATE
+                             SPELEO_DASHBOARD_DIST="${CMAKE_CURRENT_BINARY_DIR}/dashboard/dist")
+endif()

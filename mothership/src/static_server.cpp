@@ -381,4 +381,21 @@ void StaticServer::handle_connection(int fd) {
   }
 }
 
+std::unique_ptr<StaticServer> start_dashboard_server(const StaticServerOptions& options, std::ostream& out) {
+  std::error_code ec;
+  if (!fs::is_regular_file(options.dashboard_dir / "index.html", ec)) {
+    throw std::runtime_error("--dashboard: " + (options.dashboard_dir / "index.html").string() +
+                             " not found (build the speleo_dashboard target, which needs node and npm)");
+  }
+  if (options.export_dir.empty()) throw std::runtime_error("--export: no export folder to serve");
+  if (!fs::is_directory(options.export_dir, ec)) {
+    out << "dashboard: warning: export folder " << options.export_dir.string() << " does not exist (yet)\n";
+  }
+  auto server = std::make_unique<StaticServer>(options);
+  server->start();
+  out << "dashboard: " << server->url() << "?export=/export/ (page " << options.dashboard_dir.string()
+      << ", export folder " << options.export_dir.string() << ")" << std::endl;
+  return server;
+}
+
 }  // namespace speleo::mothership

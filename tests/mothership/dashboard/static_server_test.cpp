@@ -12,6 +12,7 @@
 #include <cctype>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -282,3 +283,29 @@ TEST(StaticServerPure, PercentDecodingAndTypes) {
 }
 
 }  // namespace
+
+TEST(StartDashboardServer, NeedsABuiltPageAndPrintsTheAddress) {
+  speleo::test::ScratchDir scratch;
+  StaticServerOptions options;
+  options.dashboard_dir = scratch / "dist";
+  options.export_dir = scratch / "mission";
+  std::ostringstream out;
+  try {
+    (void)speleo::mothership::start_dashboard_server(options, out);
+    ADD_FAILURE() << "started without index.html";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find((scratch / "dist" / "index.html").string()), std::string::npos)
+        << e.what();
+  }
+  fs::create_directories(scratch / "dist");
+  speleo::test::write_file(scratch / "dist" / "index.html", "<!doctype html>");
+  const auto server = speleo::mothership::start_dashboard_server(options, out);
+  EXPECT_NE(out.str().find("does not exist"), std::string::npos)
+      << out.str();  // export not made yet: a warning
+  EXPECT_NE(out.str().find(server->url() + "?export=/export/"), std::string::npos) << out.str();
+  EXPECT_EQ(get(server->port(), "/export/mothership/summary.json").status, 404);
+  fs::create_directories(scratch / "mission" / "mothership");  // the mission starts exporting later
+  speleo::test::write_file(scratch / "mission" / "mothership" / "summary.json", "{}");
+  EXPECT_EQ(get(server->port(), "/export/mothership/summary.json").body, "{}");
+  EXPECT_EQ(get(server->port(), "/").body, "<!doctype html>");
+}

@@ -8,8 +8,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <mutex>
 #include <optional>
+#include <ostream>
 #include <set>
 #include <string>
 #include <string_view>
@@ -85,5 +87,13 @@ class StaticServer {
   std::mutex clients_mutex_;
   std::set<int> clients_;
 };
+
+/// @brief `speleo-mothership --serve`: checks that @p options.dashboard_dir holds a built page (index.html)
+/// and that the export folder is given, starts the server and prints its address and folders to @p out
+/// (`dashboard: http://127.0.0.1:PORT/?export=/export/ ...`). A missing export folder is only a warning (a
+/// mission may be about to create it).
+/// @throws std::runtime_error naming the folder or the address.
+[[nodiscard]] std::unique_ptr<StaticServer> start_dashboard_server(const StaticServerOptions& options,
+                                                                   std::ostream& out);
 
 }  // namespace speleo::mothership
