@@ -13,7 +13,7 @@ target_link_libraries(test_mothership_unit PRIVATE speleo_test_support GTest::gt
                                                    ${OCTOMAP_LIBRARIES} speleo_warnings)
 gtest_discover_tests(test_mothership_unit DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "mothership" TIMEOUT 120)
 
-if(TARGET speleo_mothership)
+# (speleo-mothership is defined later, in mothership/: target names resolve at generate time.)
   file(GLOB publisher_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/publisher/*.cpp")
   add_executable(speleo-mothership-test-publisher ${publisher_srcs})
   target_link_libraries(speleo-mothership-test-publisher PRIVATE speleo::idl speleo::qos CLI11::CLI11
@@ -28,7 +28,6 @@ if(TARGET speleo_mothership)
                                                         speleo_warnings)
   add_dependencies(test_mothership_process speleo-mothership speleo-mothership-test-publisher)
   gtest_discover_tests(test_mothership_process DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "mothership" TIMEOUT 120)
-endif()
 
 # The dashboard's static server and browser tests.
 add_subdirectory(dashboard)
