@@ -34,3 +34,12 @@ echo "== mission: two robots in the procedural cave (deploy/missions/two-robot-c
   --duration 60
 echo "== mission outputs in $out/mission: mission.json, robots/<id>/{stats.json,grid.bin,grid_occupied.ply," \
   "map.json,robot.yaml,robot.log}"
+
+# The dashboard (issue 5): the mothership's export, served with the page built from mothership/dashboard.
+if [[ -f $out/mission/mothership/summary.json ]]; then
+  "$root/deploy/build.sh" speleo-mothership speleo_dashboard >/dev/null
+  echo "== export folder: $out/mission/mothership (map.json, map.sgmm, map.ply, map.bt, robots.csv," \
+    "trajectories.csv, summary.json)"
+  echo "== dashboard: $build/mothership/speleo-mothership --serve 8080 --export $out/mission" \
+    "  then open http://127.0.0.1:8080/"
+fi

@@ -13,6 +13,11 @@
 #include "speleo/mission/mission_runner.hpp"
 
 namespace {
+#ifdef SPELEO_MOTHERSHIP_EXECUTABLE
+constexpr const char* kMothershipExecutable = SPELEO_MOTHERSHIP_EXECUTABLE;
+#else
+constexpr const char* kMothershipExecutable = "speleo-mothership";
+#endif
 std::atomic<bool> g_stop{false};
 void on_signal(int) {
   g_stop = true;
@@ -84,6 +89,12 @@ int main(int argc, char** argv) {
               << (run.output_dir / "robots").string()
               << "/<id>/{stats.json,grid.bin,grid_occupied.ply,map.json,"
               << "robot.yaml,robot.log}\n";
+    const std::filesystem::path exported = run.output_dir / "mothership";
+    if (std::filesystem::exists(exported / "summary.json")) {  // the mothership's export: how to look at it
+      std::cout << "export folder: " << exported.string() << "\n"
+                << "dashboard: " << kMothershipExecutable << " --serve 8080 --export "
+                << run.output_dir.string() << "   then open http://127.0.0.1:8080/\n";
+    }
     return outcome.ok() ? 0 : 1;
   } catch (const std::exception& e) {
     std::cerr << "speleo-mission: " << e.what() << std::endl;
