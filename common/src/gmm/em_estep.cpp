@@ -25,7 +25,19 @@ inline float exp_nonpositive(float x) {
   return std::bit_cast<float>(std::bit_cast<std::int32_t>(p) + exponent * (1 << 23));
 }
 
-/// A block of cells gathered into contiguous arrays.
+/// ln x for finite x >= 1, absolute error below 2e-6 (x = 2^e m, ln m = 2 atanh((m-1)/(m+1)));
+/// written so that loops around it vectorise.
+inline float log_at_least_one(float x) {
+  const auto bits = std::bit_cast<std::int32_t>(x);
+  const auto e = static_cast<float>((bits >> 23) - 127);
+  const float m = std::bit_cast<float>((bits & 0x007fffff) | 0x3f800000);  // [1, 2)
+  const float t = (m - 1.0f) / (m + 1.0f);                                 // [0, 1/3)
+  const float t2 = t * t;
+  const float atanh2 = t * (2.0f + t2 * (2.0f / 3 + t2 * (2.0f / 5 + t2 * (2.0f / 7 + t2 * (2.0f / 9)))));
+  return e * 0.693147180559945f + atanh2;
+}
+
+/// A block of cells in contiguous arrays.
 struct Block {
   const float *x, *y, *z, *sxx, *sxy, *sxz, *syy, *syz, *szz, *n;
   std::size_t count;
@@ -41,7 +53,7 @@ struct BlockOut {
 SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs, const std::uint32_t* cand,
                                          std::size_t nc, float truncation, float* __restrict scores,
                                          float* __restrict resp, float* __restrict best,
-                                         std::uint32_t* __restrict best_slot, float* __restrict sum,
+                                         float* __restrict best_slot, float* __restrict sum,
                                          std::uint8_t* __restrict live, MomentSums& sums) {
   const std::size_t m = b.count;
   const float* __restrict x = b.x;
@@ -53,7 +65,7 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
   const float* __restrict cyy = b.syy;
   const float* __restrict cyz = b.syz;
   const float* __restrict czz = b.szz;
-  for (std::size_t c = 0; c < m; ++c) best[c] = -std::numeric_limits<float>::infinity(), best_slot[c] = 0;
+  for (std::size_t c = 0; c < m; ++c) best[c] = -std::numeric_limits<float>::infinity(), best_slot[c] = 0.0f;
   for (std::size_t a = 0; a < nc; ++a) {
     const std::uint32_t k = cand[a];
     const float mx = cs.mx[k], my = cs.my[k], mz = cs.mz[k];
@@ -62,6 +74,7 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
     const float p00 = cs.p00[k], p11 = cs.p11[k], p22 = cs.p22[k];
     const float p01 = 2.0f * cs.p01[k], p02 = 2.0f * cs.p02[k], p12 = 2.0f * cs.p12[k];
     const float ck = cs.c[k];
+    const auto slot = static_cast<float>(a);
     float* __restrict row = scores + a * kChunk;
 #pragma omp simd
     for (std::size_t c = 0; c < m; ++c) {
@@ -73,9 +86,9 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
           p00 * cxx[c] + p11 * cyy[c] + p22 * czz[c] + p01 * cxy[c] + p02 * cxz[c] + p12 * cyz[c];
       const float v = ck - 0.5f * (z0 * z0 + z1 * z1 + z2 * z2 + trace);
       row[c] = v;
-      const bool better = v > best[c];
-      best[c] = better ? v : best[c];
-      best_slot[c] = better ? static_cast<std::uint32_t>(a) : best_slot[c];
+      const float old = best[c], old_slot = best_slot[c];  // slots as floats: one select type
+      best[c] = v > old ? v : old;
+      best_slot[c] = v > old ? slot : old_slot;
     }
   }
   for (std::size_t c = 0; c < m; ++c) sum[c] = 0.0f;
@@ -96,11 +109,24 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
     live[a] = any > 0.0f;  // a candidate truncated away in every cell of the block adds nothing
   }
   BlockOut out;
+  const float* __restrict n = b.n;
+  double ll = 0.0;
+  float worst = std::numeric_limits<float>::infinity();
+#pragma omp simd reduction(+ : ll) reduction(min : worst)
   for (std::size_t c = 0; c < m; ++c) {
-    const float cell_ll = best[c] + std::log(sum[c]);
-    out.log_likelihood += static_cast<double>(b.n[c]) * cell_ll;
-    if (cell_ll < out.worst) out.worst = cell_ll, out.worst_local = c;
-    sum[c] = b.n[c] / sum[c];  // from here on: the cell's weight per unit responsibility
+    const float cell_ll = best[c] + log_at_least_one(sum[c]);  // sum >= 1: the best term is e^0
+    ll += static_cast<double>(n[c] * cell_ll);
+    worst = std::min(worst, cell_ll);
+    best[c] = cell_ll;       // from here on: the cell's log-likelihood per point
+    sum[c] = n[c] / sum[c];  // and the cell's weight per unit responsibility
+  }
+  out.log_likelihood = ll;
+  out.worst = worst;
+  for (std::size_t c = 0; c < m; ++c) {
+    if (best[c] == worst) {
+      out.worst_local = c;
+      break;
+    }
   }
   for (std::size_t a = 0; a < nc; ++a) {
     if (!live[a]) continue;
@@ -230,6 +256,7 @@ void GroupedEStep::lay_out(const PointCells& cells) {
       grp.hi[a] = b.group_first ? b.hi[a] : std::max(grp.hi[a], b.hi[a]);
     }
   }
+  total_points_ = cells.total_points();
   laid_out_ = true;
 }
 
@@ -294,9 +321,10 @@ EStepResult GroupedEStep::run(const PointCells& cells, const ComponentsSoa& cs, 
     out.log_likelihood += r.log_likelihood;
     out.pairs += m * candidates_.size();
     if (r.worst < worst) worst = r.worst, out.worst_cell = order_[s0 + r.worst_local];
-    for (std::size_t c = 0; c < m; ++c) best_[order_[s0 + c]] = candidates_[best_slot_[c]];
+    for (std::size_t c = 0; c < m; ++c)
+      best_[order_[s0 + c]] = candidates_[static_cast<std::size_t>(best_slot_[c])];
   }
-  out.log_likelihood /= cells.total_points();
+  out.log_likelihood /= total_points_;
   return out;
 }
 

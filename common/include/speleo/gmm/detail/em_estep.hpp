@@ -75,6 +75,7 @@ class GroupedEStep {
 
   std::size_t block_cells_ = 256;
   bool laid_out_ = false;
+  double total_points_ = 0.0;
   std::vector<std::uint32_t> best_;   ///< per cell, in the cells' order
   std::vector<std::uint32_t> order_;  ///< sorted position -> cell (padding repeats a block's last cell)
   std::vector<float> sorted_[kFields];
@@ -83,7 +84,7 @@ class GroupedEStep {
   std::vector<std::uint32_t> candidates_, group_candidates_, stamp_;
   std::vector<std::uint8_t> reach_, live_;
   std::vector<float> scores_, resp_, best_score_, sum_;
-  std::vector<std::uint32_t> best_slot_;
+  std::vector<float> best_slot_;  ///< candidate slot (a small integer) per cell, as a float
 };
 
 }  // namespace speleo::gmm::detail
