@@ -15,3 +15,6 @@ target_link_libraries(speleo-mission PRIVATE speleo::mission CLI11::CLI11 speleo
 # The robot executable is found by its build path unless --robot-bin says otherwise.
 target_compile_definitions(speleo-mission PRIVATE SPELEO_ROBOT_EXECUTABLE="$<TARGET_FILE:speleo-robot>")
 add_dependencies(speleo-mission speleo-robot)
+# The mothership (issue 5), started first and stopped last when the mission's mothership is enabled.
+target_compile_definitions(speleo-mission PRIVATE SPELEO_MOTHERSHIP_EXECUTABLE="$<TARGET_FILE:speleo-mothership>")
+add_dependencies(speleo-mission speleo-mothership)

@@ -1,5 +1,6 @@
 /// @file main.cpp
-/// @brief speleo-mission: `speleo-mission run MISSION.yaml --output DIR [--duration S]` (and `check`).
+/// @brief speleo-mission: `speleo-mission run MISSION.yaml --output DIR
+/// [--duration S]` (and `check`).
 
 #include <signal.h>
 
@@ -71,6 +72,7 @@ int main(int argc, char** argv) {
     if (*transport_opt) run.transport = transport;
     if (*own_opt) run.record_own_only = own_only;
     run.robot_executable = robot_bin;
+    run.mothership_executable = SPELEO_MOTHERSHIP_EXECUTABLE;
     if (!std::filesystem::exists(run.robot_executable))
       throw std::invalid_argument("--robot-bin: " + robot_bin + " does not exist");
 

@@ -179,26 +179,28 @@ __attribute__((target("avx2"))) void walk_avx2(std::span<const PreparedRay> rays
 
 }  // namespace
 
-bool walk_uses_avx2(WalkKernel kernel) {
+WalkKernel resolve_kernel(WalkKernel requested) {
 #if SPELEO_WALK_HAS_AVX2_KERNEL
-  if (kernel == WalkKernel::scalar) return false;
-  return __builtin_cpu_supports("avx2") != 0;
+  if (requested == WalkKernel::scalar) return WalkKernel::scalar;
+  if (__builtin_cpu_supports("avx2")) return WalkKernel::avx2;
 #else
-  (void)kernel;
-  return false;
+  (void)requested;
 #endif
+  return WalkKernel::scalar;
 }
 
 void walk_rays(std::span<const PreparedRay> rays, std::uint8_t* marks, std::uint32_t window_size,
                std::uint8_t value, WalkKernel kernel) {
+  switch (resolve_kernel(kernel)) {
 #if SPELEO_WALK_HAS_AVX2_KERNEL
-  if (walk_uses_avx2(kernel)) {
-    walk_avx2(rays, marks, window_size, value);
-    return;
-  }
+    case WalkKernel::avx2:
+      walk_avx2(rays, marks, window_size, value);
+      return;
 #endif
-  (void)window_size;
-  walk_scalar(rays, marks, value);
+    default:
+      walk_scalar(rays, marks, value);
+      return;
+  }
 }
 
 }  // namespace speleo::occupancy::detail

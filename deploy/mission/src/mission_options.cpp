@@ -1,5 +1,6 @@
 /// @file mission_options.cpp
-/// @brief Mission YAML -> MissionOptions, field by field; MissionOptions -> per-robot config YAML.
+/// @brief Mission YAML -> MissionOptions, field by field; MissionOptions ->
+/// per-robot config YAML.
 
 #include "speleo/mission/mission_options.hpp"
 
@@ -68,7 +69,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"mission", "duration_s", "stop_when_settled", "stop_timeout_s", "world", "skip_missing", "dds",
-            "link_budget", "gmm", "keyframes", "grid", "camera", "robots"});
+            "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership"});
   MissionOptions m;
   m.file = path;
   m.name = top.text("mission", m.name);
@@ -119,6 +120,26 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   m.camera_max_range = cam.number("max_range", m.camera_max_range, 0.1, 100.0);
   if (m.camera_max_range <= m.camera_min_range) cam.fail("max_range", "must be greater than min_range");
   m.camera_noise = cam.boolean("noise", m.camera_noise);
+
+  const Fields ms = top.child("mothership");
+  ms.only({"enabled", "id", "export_period_s", "octomap_resolution", "ply_points", "max_divergence",
+           "max_components", "summary_period_s", "keyframe_priority", "keyframe_deadline_s",
+           "summary_priority", "summary_deadline_s"});
+  MissionMothership& mo = m.mothership;
+  mo.enabled = ms.boolean("enabled", mo.enabled);
+  mo.id = static_cast<std::uint32_t>(ms.integer("id", mo.id, 0, UINT32_MAX));
+  mo.export_period_s = ms.number("export_period_s", mo.export_period_s, 0.1, 86400.0);
+  mo.octomap_resolution = ms.number("octomap_resolution", mo.octomap_resolution, 0.01, 10.0);
+  mo.ply_points = static_cast<std::uint32_t>(ms.integer("ply_points", mo.ply_points, 1, 100'000'000));
+  mo.max_divergence = ms.number("max_divergence", mo.max_divergence, 0.0, 10.0);
+  mo.max_components = static_cast<std::uint32_t>(ms.integer("max_components", mo.max_components, 1, 1024));
+  mo.summary_period_s = ms.number("summary_period_s", mo.summary_period_s, 0.0, 1e6);
+  mo.keyframe_priority =
+      static_cast<std::uint32_t>(ms.integer("keyframe_priority", mo.keyframe_priority, 0, 1000));
+  mo.keyframe_deadline_s = ms.number("keyframe_deadline_s", mo.keyframe_deadline_s, 0.0, 1e7);
+  mo.summary_priority =
+      static_cast<std::uint32_t>(ms.integer("summary_priority", mo.summary_priority, 0, 1000));
+  mo.summary_deadline_s = ms.number("summary_deadline_s", mo.summary_deadline_s, 0.0, 1e7);
 
   const YAML::Node robots = top.raw("robots");
   if (!robots || !robots.IsSequence() || robots.size() == 0) top.fail("robots", "expected a non-empty list");
@@ -209,6 +230,43 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   out.SetDoublePrecision(17);
   out << YAML::Comment("Written by speleo-mission from " + m.file.string() + " (robot " +
                        std::to_string(r.id) + ")")
+      << YAML::Newline << root;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string mothership_config_yaml(const MissionOptions& m, const std::filesystem::path& output_dir) {
+  const MissionMothership& mo = m.mothership;
+  YAML::Node root;
+  root["mission"] = m.name;
+  root["mothership"]["id"] = mo.id;
+  root["output_dir"] = output_dir.string();
+  YAML::Node robots(YAML::NodeType::Sequence);
+  for (const MissionRobot& r : m.robots) {
+    YAML::Node n;
+    n["id"] = r.id;
+    YAML::Node t(YAML::NodeType::Sequence);
+    for (double v : r.start_transform) t.push_back(v);
+    t.SetStyle(YAML::EmitterStyle::Flow);
+    n["start_transform"] = t;
+    robots.push_back(n);
+  }
+  root["robots"] = robots;
+  root["keyframes"]["max_components"] = mo.max_components;
+  root["reduction"]["max_divergence"] = mo.max_divergence;
+  root["exports"]["period_s"] = mo.export_period_s;
+  root["exports"]["octomap_resolution"] = mo.octomap_resolution;
+  root["exports"]["ply_points"] = mo.ply_points;
+  root["exports"]["max_range"] = m.grid_max_range;
+  root["products"]["keyframe_priority"] = mo.keyframe_priority;
+  root["products"]["keyframe_deadline_s"] = mo.keyframe_deadline_s;
+  root["products"]["summary_period_s"] = mo.summary_period_s;
+  root["products"]["summary_priority"] = mo.summary_priority;
+  root["products"]["summary_deadline_s"] = mo.summary_deadline_s;
+  root["dds"]["domain_id"] = m.domain_id;
+  root["dds"]["transport"] = m.transport;
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::Comment("Written by speleo-mission from " + m.file.string() + " (the mothership)")
       << YAML::Newline << root;
   return std::string(out.c_str()) + "\n";
 }

@@ -1,5 +1,6 @@
 /// @file mission_runner.cpp
-/// @brief Robot processes: fork/exec with logs, polled status files, SIGTERM -> wait -> SIGKILL.
+/// @brief Robot processes: fork/exec with logs, polled status files, SIGTERM ->
+/// wait -> SIGKILL.
 
 #include "speleo/mission/mission_runner.hpp"
 
@@ -68,7 +69,8 @@ struct Child {
     }
     sigset_t none;
     sigemptyset(&none);
-    sigprocmask(SIG_SETMASK, &none, nullptr);  // the launcher blocks its stop signals; the robot must not
+    sigprocmask(SIG_SETMASK, &none,
+                nullptr);  // the launcher blocks its stop signals; the robot must not
     execv(args[0], args.data());
     _exit(127);
   }
@@ -117,6 +119,18 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   }
 
   MissionOutcome outcome;
+  // The mothership (issue 5): started before the robots, stopped after them
+  // (SIGTERM: a final export).
+  Child mothership;
+  if (mission.mothership.enabled) {
+    const std::filesystem::path dir = run.output_dir / "mothership";
+    std::filesystem::create_directories(dir);
+    write_text(dir / "mothership.yaml", mothership_config_yaml(mission, std::filesystem::absolute(dir)));
+    mothership = start({run.mothership_executable.string(), "--config", (dir / "mothership.yaml").string()},
+                       dir / "mothership.log");
+    std::cout << "  mothership started (pid " << mothership.pid << "), exports in " << dir.string()
+              << std::endl;
+  }
   std::vector<Child> children(mission.robots.size());
   std::vector<bool> started(mission.robots.size(), false);
   const auto t0 = Clock::now();
@@ -164,7 +178,8 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     if (!started[i] || !robot_settled(dirs[i])) outcome.all_settled = false;
   }
 
-  // Stop: SIGTERM to all, then wait for each up to stop_timeout_s, then SIGKILL.
+  // Stop: SIGTERM to all, then wait for each up to stop_timeout_s, then
+  // SIGKILL.
   for (Child& c : children) {
     if (c.pid > 0 && !c.exit_code) kill(c.pid, SIGTERM);
   }
@@ -191,6 +206,25 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (mothership.pid > 0) {
+    mothership.poll();
+    if (!mothership.exit_code) kill(mothership.pid, SIGTERM);
+    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(mission.stop_timeout_s + 20.0));
+    while (!mothership.exit_code && Clock::now() < deadline) {
+      mothership.poll();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (!mothership.exit_code) {
+      kill(mothership.pid, SIGKILL);
+      int status = 0;
+      waitpid(mothership.pid, &status, 0);
+      mothership.exit_code = 128 + SIGKILL;
+    }
+    if (*mothership.exit_code != 0)
+      std::cout << "  mothership exited " << *mothership.exit_code << " (see mothership/mothership.log)"
+                << std::endl;
   }
   outcome.wall_s = elapsed();
 

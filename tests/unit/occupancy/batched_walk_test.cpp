@@ -99,9 +99,10 @@ void expect_matches_oracle(const OccupancyGridOptions& options, const std::vecto
   EXPECT_EQ(occupied_updates, oracle.occupied_updates) << what;
 }
 
+/// Every kernel this CPU runs: scalar always, AVX2 where present.
 std::vector<WalkKernel> kernels() {
   std::vector<WalkKernel> out = {WalkKernel::scalar};
-  if (detail::walk_uses_avx2(WalkKernel::avx2)) out.push_back(WalkKernel::avx2);
+  if (detail::resolve_kernel(WalkKernel::avx2) == WalkKernel::avx2) out.push_back(WalkKernel::avx2);
   return out;
 }
 
@@ -188,11 +189,12 @@ TEST(BatchedWalk, LongRaysAcrossALargeWindow) {
   for (WalkKernel k : kernels()) expect_matches_oracle(o, batches, k, "kernel " + name(k));
 }
 
-TEST(BatchedWalk, ReportsWhetherTheAvx2LanesRun) {
-  EXPECT_FALSE(detail::walk_uses_avx2(WalkKernel::scalar));
-  if (!detail::walk_uses_avx2(WalkKernel::automatic))
-    GTEST_SKIP() << "this CPU has no AVX2: only the scalar walk was compared with the oracle";
-  EXPECT_TRUE(detail::walk_uses_avx2(WalkKernel::avx2));
+TEST(BatchedWalk, ReportsWhichKernelsRun) {
+  EXPECT_EQ(detail::resolve_kernel(WalkKernel::scalar), WalkKernel::scalar);
+  const WalkKernel widest = detail::resolve_kernel(WalkKernel::automatic);
+  if (widest == WalkKernel::scalar) GTEST_SKIP() << "no AVX2 on this CPU: only the scalar walk was compared";
+  EXPECT_EQ(widest, WalkKernel::avx2);
+  EXPECT_EQ(detail::resolve_kernel(WalkKernel::avx2), WalkKernel::avx2);
 }
 
 }  // namespace

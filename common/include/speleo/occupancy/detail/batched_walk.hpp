@@ -7,7 +7,8 @@
 /// walk needs: per axis the double t_max and t_delta, the signed change of the linear index per step, the
 /// origin's and the end's linear index and the float length. The walk repeats OctoMap's operations per ray
 /// (the same double comparisons with the same tie-breaking, t_max += t_delta, both stopping rules), so the
-/// voxels it visits are computeRayKeys' voxels whatever the kernel (scalar, or AVX2 lanes, IEEE-identical).
+/// voxels it visits are computeRayKeys' voxels whatever the kernel (scalar, or AVX2 lanes: IEEE-identical
+/// operations).
 ///
 /// Precondition of every prepared ray: the origin's voxel and every voxel of the end voxel's 3x3x3
 /// neighbourhood lie in the window. Each key moves monotonically from the origin's key towards the end's
@@ -31,16 +32,17 @@ struct PreparedRay {
 };
 
 enum class WalkKernel : std::uint8_t {
-  automatic,  ///< AVX2 when the CPU has it, else scalar
-  scalar,     ///< one ray at a time, any x86-64 or other CPU
-  avx2,       ///< four rays per iteration; falls back to scalar when the CPU lacks AVX2
+  automatic,  ///< avx2 when this CPU has it, else scalar
+  scalar,     ///< one ray at a time, any CPU
+  avx2,       ///< two groups of four rays per iteration (AVX2)
 };
 
-/// Whether walk_rays with @p kernel runs the AVX2 lanes on this CPU.
-[[nodiscard]] bool walk_uses_avx2(WalkKernel kernel);
+/// The kernel walk_rays runs for @p requested on this CPU: a kernel the CPU lacks falls back to the next
+/// narrower one.
+[[nodiscard]] WalkKernel resolve_kernel(WalkKernel requested);
 
 /// Sets marks[i] = @p value for every voxel i the rays visit (the origin's voxel first, the end's voxel
-/// never). @p marks must hold one byte past the window's last index: idle AVX2 lanes write there.
+/// never). @p marks must hold one byte past the window's last index: idle SIMD lanes write there.
 void walk_rays(std::span<const PreparedRay> rays, std::uint8_t* marks, std::uint32_t window_size,
                std::uint8_t value, WalkKernel kernel = WalkKernel::automatic);
 
