@@ -1,6 +1,5 @@
 /// @file main.cpp
-/// @brief speleo-mission: `speleo-mission run MISSION.yaml --output DIR
-/// [--duration S]` (and `check`).
+/// @brief speleo-mission: `speleo-mission run MISSION.yaml --output DIR [--duration S]` (and `check`).
 
 #include <signal.h>
 

@@ -1,6 +1,5 @@
 /// @file mission_options.cpp
-/// @brief Mission YAML -> MissionOptions, field by field; MissionOptions ->
-/// per-robot config YAML.
+/// @brief Mission YAML -> MissionOptions, field by field; MissionOptions -> per-robot config YAML.
 
 #include "speleo/mission/mission_options.hpp"
 

@@ -1,6 +1,5 @@
 /// @file mission_runner.cpp
-/// @brief Robot processes: fork/exec with logs, polled status files, SIGTERM ->
-/// wait -> SIGKILL.
+/// @brief Robot processes: fork/exec with logs, polled status files, SIGTERM -> wait -> SIGKILL.
 
 #include "speleo/mission/mission_runner.hpp"
 
@@ -69,8 +68,7 @@ struct Child {
     }
     sigset_t none;
     sigemptyset(&none);
-    sigprocmask(SIG_SETMASK, &none,
-                nullptr);  // the launcher blocks its stop signals; the robot must not
+    sigprocmask(SIG_SETMASK, &none, nullptr);  // the launcher blocks its stop signals; the robot must not
     execv(args[0], args.data());
     _exit(127);
   }
@@ -119,8 +117,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   }
 
   MissionOutcome outcome;
-  // The mothership (issue 5): started before the robots, stopped after them
-  // (SIGTERM: a final export).
+  // The mothership (issue 5): started before the robots, stopped after them (SIGTERM: a final export).
   Child mothership;
   if (mission.mothership.enabled) {
     const std::filesystem::path dir = run.output_dir / "mothership";
@@ -178,8 +175,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     if (!started[i] || !robot_settled(dirs[i])) outcome.all_settled = false;
   }
 
-  // Stop: SIGTERM to all, then wait for each up to stop_timeout_s, then
-  // SIGKILL.
+  // Stop: SIGTERM to all, then wait for each up to stop_timeout_s, then SIGKILL.
   for (Child& c : children) {
     if (c.pid > 0 && !c.exit_code) kill(c.pid, SIGTERM);
   }

@@ -1,33 +1,29 @@
 #pragma once
 /// @file mission_options.hpp
-/// @brief A mission file: the single description of a run (robots, their start
-/// transforms and inputs, link budgets, lambda, K, grid, DDS domain and
-/// transport), loaded and validated field by field, and the per-robot config
-/// files (speleo/robot_agent/robot_options.hpp) the launcher derives from it.
+/// @brief A mission file: the single description of a run (robots, their start transforms and inputs,
+/// link budgets, lambda, K, grid, DDS domain and transport), loaded and validated field by field, and the
+/// per-robot config files (speleo/robot_agent/robot_options.hpp) the launcher derives from it.
 ///
 /// ```yaml
 /// mission: two-robot-cave
-/// duration_s: 60               # upper bound of the run (speleo-mission
-/// --duration overrides) stop_when_settled: true      # stop early once every
-/// robot is settled (input done, peers applied) stop_timeout_s: 10           #
-/// SIGTERM -> wait this long -> SIGKILL world: procedural:seed=7     # default
-/// world of flight inputs (relative paths: from this file's folder)
-/// skip_missing: false          # SDF worlds: load the rest when a model is
-/// missing dds: {domain_id: 40, transport: udp}          # udp (loopback) or
-/// shm link_budget: {bytes_per_period: 3125, period_ms: 100}   # each robot's
-/// map traffic; omit for none gmm: {components: 100, max_iterations: 25}    # K
+/// duration_s: 60               # upper bound of the run (speleo-mission --duration overrides)
+/// stop_when_settled: true      # stop early once every robot is settled (input done, peers applied)
+/// stop_timeout_s: 10           # SIGTERM -> wait this long -> SIGKILL
+/// world: procedural:seed=7     # default world of flight inputs (relative paths: from this file's folder)
+/// skip_missing: false          # SDF worlds: load the rest when a model is missing
+/// dds: {domain_id: 40, transport: udp}          # udp (loopback) or shm
+/// link_budget: {bytes_per_period: 3125, period_ms: 100}   # each robot's map traffic; omit for none
+/// gmm: {components: 100, max_iterations: 25}    # K
 /// keyframes: {lambda: 0.6}
-/// grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10,
-/// record_own_only: false} camera: {width: 320, height: 240, min_range: 0.1,
-/// max_range: 10, noise: true} robots:
+/// grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10, record_own_only: false}
+/// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10, noise: true}
+/// robots:
 ///   - id: 1
-///     start_transform: [x, y, z, roll, pitch, yaw]   # the robot's map frame
-///     in the mission frame start_delay_s: 0                              #
-///     start this robot later (a late joiner) link_budget: none # optional
-///     override (none or a budget) input: # flight (waypoints in the mission
-///     frame) or tum
-///       {kind: flight, rate_hz: 10, camera_pitch: 0, waypoints: [[x, y, z],
-///       [x, y, z, yaw]]}
+///     start_transform: [x, y, z, roll, pitch, yaw]   # the robot's map frame in the mission frame
+///     start_delay_s: 0                              # start this robot later (a late joiner)
+///     link_budget: none                             # optional override (none or a budget)
+///     input:                                        # flight (waypoints in the mission frame) or tum
+///       {kind: flight, rate_hz: 10, camera_pitch: 0, waypoints: [[x, y, z], [x, y, z, yaw]]}
 /// ```
 
 #include <array>
@@ -39,8 +35,7 @@
 
 namespace speleo::mission {
 
-/// @brief Map-traffic budget of one robot (Fast DDS flow controller): bytes per
-/// period.
+/// @brief Map-traffic budget of one robot (Fast DDS flow controller): bytes per period.
 struct LinkBudgetOptions {
   std::uint32_t bytes_per_period = 3125;
   std::uint64_t period_ms = 100;
@@ -63,15 +58,13 @@ struct MissionRobot {
   std::filesystem::path tum_folder;
 };
 
-/// @brief The mothership (speleo-mothership) of the mission: the `mothership:`
-/// section, every field optional. speleo-mission derives
-/// DIR/mothership/mothership.yaml from it (mothership_config_yaml).
+/// @brief The mothership (speleo-mothership) of the mission: the `mothership:` section, every field optional.
+/// speleo-mission derives DIR/mothership/mothership.yaml from it (mothership_config_yaml).
 /// ```yaml
-/// mothership: {enabled: true, id: 0, export_period_s: 5, octomap_resolution:
-/// 0.2, ply_points: 200000,
-///              max_divergence: 0.02, max_components: 1024, summary_period_s:
-///              60, keyframe_priority: 1, keyframe_deadline_s: 600,
-///              summary_priority: 2, summary_deadline_s: 3600}
+/// mothership: {enabled: true, id: 0, export_period_s: 5, octomap_resolution: 0.2, ply_points: 200000,
+///              max_divergence: 0.02, max_components: 1024, summary_period_s: 60,
+///              keyframe_priority: 1, keyframe_deadline_s: 600, summary_priority: 2, summary_deadline_s:
+///              3600}
 /// ```
 struct MissionMothership {
   bool enabled = true;
@@ -113,20 +106,17 @@ struct MissionOptions {
   MissionMothership mothership;
 };
 
-/// @brief Loads and validates @p path. @throws io::ReadError naming the file
-/// and the field
+/// @brief Loads and validates @p path. @throws io::ReadError naming the file and the field
 /// ("robots[1].start_transform: expected a list of 6 numbers").
 [[nodiscard]] MissionOptions load_mission(const std::filesystem::path& path);
 
-/// @brief The robot config YAML (robot_agent's format) for robot @p index of @p
-/// mission: its own start transform, every other robot as a peer, the shared
-/// settings.
+/// @brief The robot config YAML (robot_agent's format) for robot @p index of @p mission: its own start
+/// transform, every other robot as a peer, the shared settings.
 [[nodiscard]] std::string robot_config_yaml(const MissionOptions& mission, std::size_t index);
 
-/// @brief The mothership config YAML (speleo/mothership/mothership_options.hpp)
-/// for @p mission: every robot with its start transform, the mission's DDS
-/// domain and transport, the `mothership:` settings, exports into @p output_dir
-/// (DIR/mothership).
+/// @brief The mothership config YAML (speleo/mothership/mothership_options.hpp) for @p mission: every robot
+/// with its start transform, the mission's DDS domain and transport, the `mothership:` settings, exports
+/// into @p output_dir (DIR/mothership).
 [[nodiscard]] std::string mothership_config_yaml(const MissionOptions& mission,
                                                  const std::filesystem::path& output_dir);
 

@@ -1,9 +1,8 @@
 #pragma once
 /// @file mission_runner.hpp
-/// @brief Runs a mission on this machine: writes each robot's config, starts
-/// every robot process (robots now; mothership and relay once they exist),
-/// stops them cleanly (SIGTERM, wait, SIGKILL as the last resort) and checks
-/// what each left in DIR/robots/<id>/.
+/// @brief Runs a mission on this machine: writes each robot's config, starts every robot process (robots
+/// now; mothership and relay once they exist), stops them cleanly (SIGTERM, wait, SIGKILL as the last
+/// resort) and checks what each left in DIR/robots/<id>/.
 
 #include <atomic>
 #include <filesystem>
@@ -15,17 +14,16 @@
 
 namespace speleo::mission {
 
-/// @brief How to run a mission (command-line settings on top of the mission
-/// file).
+/// @brief How to run a mission (command-line settings on top of the mission file).
 struct RunOptions {
   std::filesystem::path output_dir;
-  std::optional<double> duration_s;             ///< overrides the mission's duration_s
-  std::optional<std::uint32_t> domain_id;       ///< overrides dds.domain_id (tests: one domain per test)
-  std::optional<std::string> transport;         ///< overrides dds.transport
-  std::optional<bool> record_own_only;          ///< overrides grid.record_own_only
-  std::filesystem::path robot_executable;       ///< speleo-robot
-  std::filesystem::path mothership_executable;  ///< speleo-mothership (when the mission's
-                                                ///< mothership is enabled)
+  std::optional<double> duration_s;        ///< overrides the mission's duration_s
+  std::optional<std::uint32_t> domain_id;  ///< overrides dds.domain_id (tests: one domain per test)
+  std::optional<std::string> transport;    ///< overrides dds.transport
+  std::optional<bool> record_own_only;     ///< overrides grid.record_own_only
+  std::filesystem::path robot_executable;  ///< speleo-robot
+  std::filesystem::path
+      mothership_executable;  ///< speleo-mothership (when the mission's mothership is enabled)
 };
 
 /// @brief What happened to one robot.
@@ -50,10 +48,8 @@ struct MissionOutcome {
 /// The stats.json fields every robot must leave.
 [[nodiscard]] const std::vector<std::string>& required_stats_fields();
 
-/// @brief Runs @p mission. @p stop is polled (SIGINT/SIGTERM to the launcher).
-/// Writes DIR/mission.json.
-/// @throws std::runtime_error when the output folder cannot be written or a
-/// process cannot be started.
+/// @brief Runs @p mission. @p stop is polled (SIGINT/SIGTERM to the launcher). Writes DIR/mission.json.
+/// @throws std::runtime_error when the output folder cannot be written or a process cannot be started.
 [[nodiscard]] MissionOutcome run_mission(const MissionOptions& mission, const RunOptions& run,
                                          const std::atomic<bool>& stop);
 
