@@ -13,7 +13,7 @@ world: ../../../shared/data/caves/ltu_cave_world/cave_world1.world   # from this
 skip_missing: true
 dds: {domain_id: 21, transport: udp}
 link_budget: {bytes_per_period: 3125, period_ms: 100}
-gmm: {components: 100, max_iterations: 25}
+gmm: {components: 100, max_iterations: 30}
 keyframes: {lambda: 0.6}
 grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10.0}
 camera: {width: 320, height: 240, min_range: 0.1, max_range: 10.0, noise: true}

@@ -12,7 +12,7 @@ struct GmmBenchOptions {
   int components = 100;
   int repeats = 5;             ///< fast fits per seed (median reported)
   int seeds = 5;               ///< seeds 1..N: the likelihood is averaged over them
-  int budget_iterations = 25;  ///< a second, time-boxed configuration of the fast fitter
+  int budget_iterations = 30;  ///< the robots' configuration (mission gmm.max_iterations)
   int reference_iterations = 100;
   bool skip_full_reference = false;  ///< skip the slow reference at full resolution
   std::filesystem::path output;      ///< JSON results (written atomically); empty = stdout only

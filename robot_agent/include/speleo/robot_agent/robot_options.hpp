@@ -24,7 +24,7 @@
 ///   waypoints: [[x, y, z], [x, y, z, yaw]] # mission frame (speleo/sim/flight.hpp semantics)
 /// # input: {kind: tum, folder: path/to/dataset, rate_hz: 0}   # ... or a TUM folder (0: its timestamps)
 /// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10.0, noise: true, seed: 1}
-/// gmm: {components: 100, max_iterations: 25}
+/// gmm: {components: 100, max_iterations: 30}
 /// keyframes: {lambda: 0.6}
 /// grid: {size_m: [40, 40, 12], resolution: 0.2, record_own_only: false, max_range: 10.0}
 /// dds: {domain_id: 0, transport: udp, link_budget: {bytes_per_period: 3125, period_ms: 100}}
@@ -102,7 +102,7 @@ struct RobotOptions {
   InputOptions input;
   CameraSettings camera;
   int components = 100;     ///< K
-  int max_iterations = 25;  ///< EM iteration cap per frame
+  int max_iterations = 30;  ///< EM iteration cap per frame (docs/benchmarks.md: GMM fitting)
   double lambda = 0.6;      ///< keyframe overlap threshold
   LocalGridOptions grid;
   qos::ParticipantOptions dds;  ///< domain, transport, link budget (name is set from the robot id)

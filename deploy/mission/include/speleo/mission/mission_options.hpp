@@ -13,7 +13,7 @@
 /// skip_missing: false          # SDF worlds: load the rest when a model is missing
 /// dds: {domain_id: 40, transport: udp}          # udp (loopback) or shm
 /// link_budget: {bytes_per_period: 3125, period_ms: 100}   # each robot's map traffic; omit for none
-/// gmm: {components: 100, max_iterations: 25}    # K
+/// gmm: {components: 100, max_iterations: 30}    # K
 /// keyframes: {lambda: 0.6}
 /// grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10, record_own_only: false}
 /// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10, noise: true}
@@ -91,7 +91,7 @@ struct MissionOptions {
   std::uint32_t domain_id = 0;
   std::string transport = "udp";
   int components = 100;
-  int max_iterations = 25;
+  int max_iterations = 30;
   double lambda = 0.6;
   std::array<double, 3> grid_size_m = {40.0, 40.0, 12.0};
   double grid_resolution = 0.2;
