@@ -7,8 +7,9 @@ target_link_libraries(speleo-gmm PRIVATE speleo::io speleo::io_pcl speleo::gmm C
 
 file(GLOB bench_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_bench/*.cpp")
 add_executable(speleo-bench ${bench_srcs})
+# speleo::mission is deploy/mission's DDS-free mission-file parser (evaluate --mission reads the same file).
 target_link_libraries(speleo-bench PRIVATE speleo::io speleo::io_pcl speleo::gmm speleo::sensors speleo::baselines
-                                           CLI11::CLI11 speleo_warnings)
+                                           speleo::sim speleo::mission CLI11::CLI11 speleo_warnings)
 
 file(GLOB sim_cli_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_sim/*.cpp")
 if(sim_cli_srcs)
@@ -23,3 +24,8 @@ target_link_libraries(speleo-occupancy-bench PRIVATE speleo::occupancy speleo::g
                                                      ${OCTOMAP_LIBRARIES} nlohmann_json::nlohmann_json CLI11::CLI11
                                                      speleo_warnings)
 target_include_directories(speleo-occupancy-bench SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+
+# speleo-plan-bench: one MCTS + CSQMI planning cycle on a procedural-cave local grid beside its baselines.
+add_executable(speleo-plan-bench plan_bench/main.cpp)
+target_link_libraries(speleo-plan-bench PRIVATE speleo::planning speleo::sim speleo::io nlohmann_json::nlohmann_json
+                                                CLI11::CLI11 speleo_warnings)

@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "machine_info.hpp"
+#include "progress_bar.hpp"
 #include "speleo/baselines/fidelity.hpp"
 #include "speleo/baselines/line_plot.hpp"
 #include "speleo/baselines/octomap_baseline.hpp"
@@ -45,28 +46,6 @@ double thread_cpu_seconds() {
   clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
   return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
-
-/// A one-line progress bar on stderr ("\r" updates on a terminal, one line per step otherwise).
-class ProgressBar {
- public:
-  ProgressBar(std::size_t total, bool enabled) : total_(total), enabled_(enabled), tty_(isatty(2) != 0) {}
-  void step(const std::string& what) {
-    ++done_;
-    if (!enabled_) return;
-    constexpr int kWidth = 30;
-    const int filled = static_cast<int>(kWidth * done_ / std::max<std::size_t>(total_, 1));
-    std::string bar(static_cast<std::size_t>(filled), '#');
-    bar.resize(kWidth, '.');
-    std::fprintf(stderr, "%s[%s] %3zu/%zu %-40s%s", tty_ ? "\r" : "", bar.c_str(), done_, total_,
-                 what.c_str(), tty_ ? "" : "\n");
-    if (tty_ && done_ >= total_) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  std::size_t total_, done_ = 0;
-  bool enabled_, tty_;
-};
 
 struct Box {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = Eigen::Vector3d::Constant(-INFINITY);

@@ -6,6 +6,7 @@
 
 #include "evaluate_bench.hpp"
 #include "gmm_bench.hpp"
+#include "mission_evaluate.hpp"
 
 int main(int argc, char** argv) {
   CLI::App app{"speleo-bench: Speleo's benchmarks (each beside its baseline, in one process)"};
@@ -23,9 +24,21 @@ int main(int argc, char** argv) {
   gmm_cmd->add_flag("--skip-full-reference", gmm.skip_full_reference, "no reference run at full resolution");
   gmm_cmd->add_option("--output", gmm.output, "write the JSON results here");
   speleo::bench::EvaluateOptions evaluate;
-  auto* evaluate_cmd =
-      app.add_subcommand("evaluate", "the paper's memory table: GMM vs OG and OctoMap, with fidelity");
-  evaluate_cmd->add_option("--scan", evaluate.scan, "one .pcd/.ply cloud in the sensor frame")->required();
+  auto* evaluate_cmd = app.add_subcommand(
+      "evaluate",
+      "the paper's memory table (--scan) or communication table (--mission): GMM vs OG and OctoMap");
+  speleo::bench::MissionEvaluateOptions mission;
+  auto* scan_opt =
+      evaluate_cmd->add_option("--scan", evaluate.scan, "one .pcd/.ply cloud in the sensor frame");
+  auto* mission_opt = evaluate_cmd->add_option(
+      "--mission", mission.mission, "a mission YAML: the communication table of its simulated flight");
+  scan_opt->excludes(mission_opt);
+  mission_opt->excludes(scan_opt);
+  evaluate_cmd->add_option("--resolutions", mission.resolutions, "--mission: voxel edges, m")
+      ->expected(1, -1)
+      ->needs(mission_opt);
+  evaluate_cmd->add_option("--link-bps", mission.link_bits_per_second, "--mission: link bit rate")
+      ->needs(mission_opt);
   evaluate_cmd->add_option("--components", evaluate.components, "K of the memory table")
       ->check(CLI::Range(1, 4096));
   evaluate_cmd->add_option("--seed", evaluate.seed, "EM seeding and GMM sampling");
@@ -37,6 +50,16 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     if (gmm_cmd->parsed()) return speleo::bench::run_gmm_bench(gmm);
+    if (evaluate_cmd->parsed() && mission_opt->count() > 0) {
+      mission.output = evaluate.output;
+      mission.seed = evaluate.seed;
+      mission.quiet = evaluate.quiet;
+      return speleo::bench::run_mission_evaluate(mission);
+    }
+    if (evaluate_cmd->parsed() && scan_opt->count() == 0) {
+      std::cerr << "speleo-bench evaluate: give --scan FILE or --mission MISSION.yaml\n";
+      return 2;
+    }
     if (evaluate_cmd->parsed()) return speleo::bench::run_evaluate(evaluate);
   } catch (const std::exception& e) {
     std::cerr << "speleo-bench: " << e.what() << "\n";

@@ -1,5 +1,6 @@
 #include "speleo/baselines/octomap_baseline.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <cmath>
@@ -107,11 +108,129 @@ VoxelSet OctoMapModel::occupied_voxels() const {
   return out;
 }
 
+std::size_t OctoMapModel::set_voxels(std::span<const occupancy::KeyedLogOdds> voxels) {
+  octomap::OcTree& tree = *impl_->tree;
+  std::size_t refused = 0;
+  for (const occupancy::KeyedLogOdds& v : voxels) {
+    bool ok = std::isfinite(v.log_odds);
+    octomap::OcTreeKey key;
+    for (int i = 0; i < 3 && ok; ++i) {
+      const std::int32_t k = v.key[i] + kKeyOffset;
+      ok = k >= 0 && k < 2 * kKeyOffset;
+      key[static_cast<unsigned>(i)] = static_cast<octomap::key_type>(k);
+    }
+    if (!ok) {
+      ++refused;
+      continue;
+    }
+    tree.setNodeValue(key, v.log_odds, /*lazy_eval=*/true);
+  }
+  tree.updateInnerOccupancy();
+  tree.prune();
+  return refused;
+}
+
+std::vector<occupancy::KeyedLogOdds> OctoMapModel::voxel_values() const {
+  std::vector<occupancy::KeyedLogOdds> out;
+  const octomap::OcTree& tree = *impl_->tree;
+  for (auto it = tree.begin_leafs(), end = tree.end_leafs(); it != end; ++it) {
+    const octomap::OcTreeKey k = it.getIndexKey();
+    const std::int32_t span = 1 << (kTreeDepth - it.getDepth());
+    const std::int32_t x0 = k[0] - kKeyOffset, y0 = k[1] - kKeyOffset, z0 = k[2] - kKeyOffset;
+    const float value = it->getLogOdds();
+    for (std::int32_t z = z0; z < z0 + span; ++z)
+      for (std::int32_t y = y0; y < y0 + span; ++y)
+        for (std::int32_t x = x0; x < x0 + span; ++x) out.push_back({occupancy::VoxelKey(x, y, z), value});
+  }
+  std::sort(out.begin(), out.end(), [](const occupancy::KeyedLogOdds& a, const occupancy::KeyedLogOdds& b) {
+    return occupancy::key_less(a.key, b.key);
+  });
+  return out;
+}
+
 std::vector<std::uint8_t> OctoMapModel::serialise() const {
   std::ostringstream s(std::ios::out | std::ios::binary);
   if (!impl_->tree->write(s)) throw std::runtime_error("OctoMapModel::serialise: OcTree::write failed");
   const std::string bytes = std::move(s).str();
   return {bytes.begin(), bytes.end()};
+}
+
+namespace {
+
+/// Interleaves the low 16 bits of x, y, z (x lowest): OctoMap's child index order (bit 0 x, 1 y, 2 z).
+std::uint64_t morton(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+  std::uint64_t m = 0;
+  for (unsigned b = 0; b < kTreeDepth; ++b) {
+    m |= static_cast<std::uint64_t>((x >> b) & 1u) << (3 * b);
+    m |= static_cast<std::uint64_t>((y >> b) & 1u) << (3 * b + 1);
+    m |= static_cast<std::uint64_t>((z >> b) & 1u) << (3 * b + 2);
+  }
+  return m;
+}
+
+/// Bytes of OcTree::write's text header for a tree of @p nodes nodes at @p resolution.
+std::size_t header_bytes(std::size_t nodes, double resolution) {
+  OctoMapOptions o;
+  o.resolution = resolution;
+  OctoMapModel one(o);
+  (void)one.set_voxels(std::vector<occupancy::KeyedLogOdds>{{occupancy::VoxelKey::Zero(), 1.0f}});
+  const std::vector<std::uint8_t> bytes = one.serialise();
+  const std::string text(bytes.begin(), bytes.end());
+  const std::size_t at = text.find("\nsize ");
+  const std::size_t end = text.find('\n', at + 1);
+  const std::size_t data = text.find("\ndata\n");
+  if (at == std::string::npos || end == std::string::npos || data == std::string::npos)
+    throw std::runtime_error("octomap_stream_bytes: unexpected OcTree::write header");
+  const std::string one_nodes = text.substr(at + 6, end - at - 6);  // after "\nsize "
+  return data + 6 - one_nodes.size() + std::to_string(nodes).size();
+}
+
+}  // namespace
+
+std::size_t octomap_stream_bytes(std::span<const occupancy::KeyedLogOdds> voxels, double resolution) {
+  if (voxels.empty()) return header_bytes(0, resolution);
+  struct Node {
+    std::uint64_t code;
+    float value;
+    bool leaf;
+  };
+  std::vector<Node> level;
+  level.reserve(voxels.size());
+  for (const auto& v : voxels) {
+    std::uint32_t k[3];
+    for (int i = 0; i < 3; ++i) {
+      const std::int32_t key = v.key[i] + kKeyOffset;
+      if (key < 0 || key >= 2 * kKeyOffset)
+        throw std::invalid_argument("octomap_stream_bytes: a key lies outside OctoMap's range");
+      k[i] = static_cast<std::uint32_t>(key);
+    }
+    level.push_back({morton(k[0], k[1], k[2]), v.log_odds, true});
+  }
+  std::sort(level.begin(), level.end(), [](const Node& a, const Node& b) { return a.code < b.code; });
+  for (std::size_t i = 1; i < level.size(); ++i) {
+    if (level[i].code == level[i - 1].code)
+      throw std::invalid_argument("octomap_stream_bytes: duplicate key");
+  }
+  std::size_t nodes = 0;
+  std::vector<Node> parents;
+  for (unsigned depth = kTreeDepth; depth > 0; --depth) {
+    parents.clear();
+    for (std::size_t i = 0; i < level.size();) {
+      std::size_t j = i;
+      bool collapsible = true;
+      while (j < level.size() && (level[j].code >> 3) == (level[i].code >> 3)) {
+        collapsible = collapsible && level[j].leaf && level[j].value == level[i].value;
+        ++j;
+      }
+      collapsible = collapsible && j - i == 8;
+      if (!collapsible) nodes += j - i;
+      parents.push_back({level[i].code >> 3, level[i].value, collapsible});
+      i = j;
+    }
+    level.swap(parents);
+  }
+  nodes += 1;  // the root
+  return header_bytes(nodes, resolution) + 5 * nodes;
 }
 
 // Decoder ------------------------------------------------------------------------------------------------

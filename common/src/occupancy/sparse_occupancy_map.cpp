@@ -23,6 +23,29 @@ constexpr std::int64_t kBlockBias = std::int64_t{1} << 20;  // block keys lie wi
   return true;
 }
 
+/// (z, y, x) order as one integer (keys within +-2^20).
+[[nodiscard]] std::uint64_t order_of(const VoxelKey& k) {
+  constexpr std::int64_t bias = std::int64_t{1} << 20;
+  return (static_cast<std::uint64_t>(k.z() + bias) << 42) | (static_cast<std::uint64_t>(k.y() + bias) << 21) |
+         static_cast<std::uint64_t>(k.x() + bias);
+}
+
+void sort_keys(std::vector<KeyedLogOdds>& v) {
+  std::vector<std::pair<std::uint64_t, float>> tmp;
+  tmp.reserve(v.size());
+  for (const auto& c : v) tmp.emplace_back(order_of(c.key), c.log_odds);
+  std::sort(tmp.begin(), tmp.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  constexpr std::int64_t bias = std::int64_t{1} << 20;
+  constexpr std::uint64_t mask = (std::uint64_t{1} << 21) - 1;
+  for (std::size_t i = 0; i < tmp.size(); ++i) {
+    const std::uint64_t o = tmp[i].first;
+    v[i].key = VoxelKey(static_cast<std::int32_t>(static_cast<std::int64_t>(o & mask) - bias),
+                        static_cast<std::int32_t>(static_cast<std::int64_t>((o >> 21) & mask) - bias),
+                        static_cast<std::int32_t>(static_cast<std::int64_t>(o >> 42) - bias));
+    v[i].log_odds = tmp[i].second;
+  }
+}
+
 [[nodiscard]] std::uint64_t block_id(const std::int32_t key[3]) {
   std::uint64_t id = 0;
   for (int i = 2; i >= 0; --i)
@@ -163,8 +186,7 @@ void SparseOccupancyMap::commit_batch(InsertStats& stats) {
     }
   }
   touched_.clear();
-  std::sort(changes_.begin(), changes_.end(),
-            [](const KeyedLogOdds& a, const KeyedLogOdds& b) { return key_less(a.key, b.key); });
+  sort_keys(changes_);
 }
 
 float SparseOccupancyMap::log_odds(const VoxelKey& key) const {
@@ -189,8 +211,7 @@ std::vector<KeyedLogOdds> SparseOccupancyMap::known_voxels() const {
       if (b->values[c] != 0.0f) out.push_back({b->key(static_cast<std::uint16_t>(c)), b->values[c]});
     }
   }
-  std::sort(out.begin(), out.end(),
-            [](const KeyedLogOdds& a, const KeyedLogOdds& b) { return key_less(a.key, b.key); });
+  sort_keys(out);
   return out;
 }
 

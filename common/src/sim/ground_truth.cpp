@@ -129,8 +129,9 @@ void for_each_overlap(const TriangleMesh& mesh, std::size_t t, const Eigen::Vect
                       const Eigen::Vector3i& lo_key, const Eigen::Vector3i& hi_key, Visit&& visit) {
   const Eigen::Vector3d a = mesh.corner(t, 0), b = mesh.corner(t, 1), c = mesh.corner(t, 2);
   const Eigen::Vector3d lo = a.cwiseMin(b).cwiseMin(c), hi = a.cwiseMax(b).cwiseMax(c);
-  const Eigen::Vector3i i0 = ((lo - origin) / res).array().floor().cast<int>().max(lo_key.array());
-  const Eigen::Vector3i i1 = ((hi - origin) / res).array().floor().cast<int>().min(hi_key.array());
+  // One voxel of slack each way: a triangle on a voxel boundary touches the closed boxes on both sides.
+  const Eigen::Vector3i i0 = (((lo - origin) / res).array().floor().cast<int>() - 1).max(lo_key.array());
+  const Eigen::Vector3i i1 = (((hi - origin) / res).array().floor().cast<int>() + 1).min(hi_key.array());
   for (int k = i0.z(); k <= i1.z(); ++k)
     for (int j = i0.y(); j <= i1.y(); ++j)
       for (int i = i0.x(); i <= i1.x(); ++i) {

@@ -1,7 +1,9 @@
 #include "speleo/baselines/octomap_baseline.hpp"
 
+#include <map>
 #include <random>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -95,6 +97,69 @@ TEST(OctoMapBaseline, DecoderRefusesBadStreams) {
   std::string nan_node = "# Octomap OcTree file\nid OcTree\nsize 1\nres 0.1\ndata\n";
   nan_node += std::string("\0\0\xC0\x7F\0", 5);
   EXPECT_FALSE(decode_octomap(text(nan_node)));
+}
+
+}  // namespace
+}  // namespace speleo::baselines
+
+namespace speleo::baselines {
+namespace {
+
+/// Random voxel sets with solid blocks of one value (so that OctoMap prunes) and scattered voxels of
+/// mixed values, on negative and positive keys.
+std::vector<occupancy::KeyedLogOdds> random_voxels(std::mt19937_64& rng) {
+  std::map<std::tuple<int, int, int>, float> cells;
+  std::uniform_int_distribution<int> pos(-40, 40), edge(1, 9);
+  const float values[3] = {-2.0f, 0.847f, 3.5f};
+  for (int b = 0; b < 6; ++b) {
+    const int x0 = pos(rng) & ~3, y0 = pos(rng) & ~3, z0 = pos(rng) & ~3, n = edge(rng);
+    const float v = values[b % 3];
+    for (int z = z0; z < z0 + n; ++z)
+      for (int y = y0; y < y0 + n; ++y)
+        for (int x = x0; x < x0 + n; ++x) cells[{x, y, z}] = v;
+  }
+  for (int i = 0; i < 300; ++i)
+    cells[{pos(rng), pos(rng), pos(rng)}] = values[static_cast<std::size_t>(i % 3)];
+  std::vector<occupancy::KeyedLogOdds> out;
+  for (const auto& [k, v] : cells)
+    out.push_back({occupancy::VoxelKey(std::get<0>(k), std::get<1>(k), std::get<2>(k)), v});
+  return out;
+}
+
+TEST(OctoMapBaseline, StreamBytesWithoutATreeEqualTheSerialisedTree) {
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 20; ++trial) {
+    const auto voxels = random_voxels(rng);
+    for (const double res : {0.025, 0.1, 0.3}) {
+      OctoMapOptions o;
+      o.resolution = res;
+      OctoMapModel tree(o);
+      ASSERT_EQ(tree.set_voxels(voxels), 0u);
+      EXPECT_EQ(octomap_stream_bytes(voxels, res), tree.serialise().size()) << "trial " << trial;
+      if (trial == 0) EXPECT_LT(tree.leaf_count(), voxels.size()) << "nothing was pruned";
+    }
+  }
+  const std::vector<occupancy::KeyedLogOdds> far = {{occupancy::VoxelKey(1 << 15, 0, 0), 1.0f}};
+  EXPECT_THROW((void)octomap_stream_bytes(far, 0.1), std::invalid_argument);
+}
+
+TEST(OctoMapBaseline, SetVoxelsRebuildsTheSameLeavesAsTheInsertedTree) {
+  // A tree built by insertPointCloud, flattened to voxels and rebuilt with set_voxels, holds the same
+  // voxels and the same stream: what a receiver of an OM change set reconstructs.
+  OctoMapOptions o;
+  o.resolution = 0.1;
+  OctoMapModel inserted(o);
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<float> u(-2.0f, 2.0f);
+  std::vector<Eigen::Vector3f> pts;
+  for (int i = 0; i < 800; ++i) pts.emplace_back(u(rng), u(rng), 2.5f + 0.2f * u(rng));
+  inserted.insert_scan(Eigen::Vector3f::Zero(), pts);
+  const auto voxels = inserted.voxel_values();
+  OctoMapModel rebuilt(o);
+  ASSERT_EQ(rebuilt.set_voxels(voxels), 0u);
+  EXPECT_EQ(rebuilt.serialise(), inserted.serialise());
+  EXPECT_EQ(rebuilt.occupied_voxels().keys, inserted.occupied_voxels().keys);
+  EXPECT_EQ(octomap_stream_bytes(voxels, 0.1), inserted.serialise().size());
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 
 #include "speleo/baselines/fidelity.hpp"
+#include "speleo/occupancy/sparse_occupancy_map.hpp"
 
 namespace speleo::baselines {
 
@@ -64,6 +65,14 @@ class OctoMapModel {
   /// minus 2^15, anchor 0); a coarser occupied leaf contributes every voxel it covers.
   [[nodiscard]] VoxelSet occupied_voxels() const;
 
+  /// Sets each finest-level voxel (Speleo lattice key, anchor 0) to its log-odds (OcTree::setNodeValue,
+  /// lazily), then updates the inner nodes and prunes as OctoMap does. Builds a change set's tree (a fresh
+  /// model given one batch's changed voxels) or applies a decoded one. Returns the voxels refused: keys
+  /// outside OctoMap's range (|key| >= 2^15) or non-finite values.
+  [[nodiscard]] std::size_t set_voxels(std::span<const occupancy::KeyedLogOdds> voxels);
+  /// Every finest-level voxel the tree holds with its value (a coarser leaf gives every voxel it covers),
+  /// in key_less order.
+  [[nodiscard]] std::vector<occupancy::KeyedLogOdds> voxel_values() const;
   /// The full probabilistic model as OcTree::write produces it (the `.ot` file's bytes).
   [[nodiscard]] std::vector<std::uint8_t> serialise() const;
 
@@ -74,6 +83,16 @@ class OctoMapModel {
   OctoMapModel(FromImpl, std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
 };
+
+/// @brief Size of the `.ot` stream (OcTree::write) of a tree holding exactly @p voxels (finest-level
+/// voxels, Speleo lattice keys, anchor 0) pruned as OctoMap prunes (8 leaf children of equal value become
+/// one leaf), computed without building the tree: the header OcTree::write prints (taken once from a real
+/// one-voxel tree at this resolution) plus 5 bytes per node. Equals the serialise().size() of a fresh
+/// OctoMapModel given set_voxels(voxels) (tested); a mission's per-frame change sets are sized this way
+/// because building millions of OcTree nodes per frame is what made the OM baseline slow.
+/// @throws std::invalid_argument for a key outside OctoMap's range (|key| >= 2^15) or duplicate keys.
+[[nodiscard]] std::size_t octomap_stream_bytes(std::span<const occupancy::KeyedLogOdds> voxels,
+                                               double resolution);
 
 /// @brief Outcome of decoding untrusted `.ot` bytes.
 struct OctoMapDecodeResult {

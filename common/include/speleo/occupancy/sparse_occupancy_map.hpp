@@ -5,7 +5,7 @@
 /// large for a dense window: a whole mission at 0.025 m.
 ///
 /// Storage is 8 x 8 x 8 voxel blocks, allocated when a ray first touches them (4 + 1 bytes per voxel of a
-/// touched block). Keys are limited to |key| < 2^23 per axis (about 200 km at 0.025 m); rays with an end
+/// touched block). Keys are limited to |key| < 2^20 per axis (about 26 km at 0.025 m); rays with an end
 /// beyond are rejected, as the dense grid rejects keys beyond its lattice range. With the same options a
 /// dense OccupancyGrid whose window holds every touched voxel ends bit-identical (tested), and each batch's
 /// changes are the cells the grid would record between mark_changes and changes().
@@ -24,7 +24,7 @@
 namespace speleo::occupancy {
 
 /// Largest |key| component the sparse map accepts.
-inline constexpr std::int32_t kSparseMaxKey = (1 << 23) - 1;
+inline constexpr std::int32_t kSparseMaxKey = (1 << 20) - 1;
 
 /// @brief One voxel and its log-odds.
 struct KeyedLogOdds {
