@@ -178,10 +178,15 @@ double InformationReward::at_pose(const geometry::Pose& body, CountedCells& coun
     const Eigen::Vector3d dir = r * d_optical;
     const double length = trace(origin, dir);
     std::size_t uncertain = 0, seen = 0;
+    fresh_.clear();  // uncertain cells not counted yet
     for (std::size_t i = 0; i < p_.size(); ++i) {
       if (p_[i] > 0.0 && p_[i] < 1.0) {
         ++uncertain;
-        seen += counted.contains(idx_[i]);
+        if (counted.contains(idx_[i])) {
+          ++seen;
+        } else {
+          fresh_.push_back(idx_[i]);
+        }
       }
     }
     if (uncertain == 0) continue;  // every cell certain: exactly zero information
@@ -192,12 +197,8 @@ double InformationReward::at_pose(const geometry::Pose& body, CountedCells& coun
     ++stats_.beams_evaluated;
     stats_.cells += p_.size();
     total += csqmi_.evaluate(p_, d_, length);
-    for (std::size_t i = 0; i < p_.size(); ++i) {
-      if (p_[i] > 0.0 && p_[i] < 1.0 && !counted.contains(idx_[i])) {
-        counted.insert(idx_[i]);
-        if (newly) newly->push_back(idx_[i]);
-      }
-    }
+    for (std::uint32_t i : fresh_) counted.insert(i);  // a beam crosses each voxel once
+    if (newly) newly->insert(newly->end(), fresh_.begin(), fresh_.end());
   }
   return total;
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <set>
 #include <utility>
 #include <vector>
 
@@ -174,6 +175,28 @@ TEST(InformationReward, RedundantBeamsAreSkipped) {
   counted.clear();
   EXPECT_NEAR(all.at_pose(pose, counted), sum, 1e-9 * sum);
   EXPECT_GE(sum, first);
+}
+
+TEST(CountedCells, BehavesAsASetAcrossClears) {
+  CountedCells cells(50001);
+  std::set<std::uint32_t> oracle;
+  std::mt19937 rng(12);
+  std::uniform_int_distribution<std::uint32_t> u(0, 50000);
+  for (int round = 0; round < 5; ++round) {
+    for (int i = 0; i < 3000; ++i) {
+      const std::uint32_t v = u(rng);
+      if (i % 3 == 0) {
+        EXPECT_EQ(cells.contains(v), oracle.count(v) == 1);
+      } else {
+        cells.insert(v);
+        oracle.insert(v);
+      }
+    }
+    for (std::uint32_t v : oracle) ASSERT_TRUE(cells.contains(v));
+    cells.clear();
+    for (std::uint32_t v : oracle) ASSERT_FALSE(cells.contains(v));
+    oracle.clear();
+  }
 }
 
 TEST(InformationReward, ViewPosesAlongAPrimitive) {

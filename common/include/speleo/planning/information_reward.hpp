@@ -55,7 +55,9 @@ struct InformationOptions {
   void validate() const;
 };
 
-/// @brief A set of voxel indices of one grid, cleared in O(1) (generation stamps).
+/// @brief A set of voxel indices of one grid, cleared in O(1) (a stamp per voxel, 4 bytes each). Voxels
+/// met along beams lie close together in index space, so the stamps they touch stay in cache; an open
+/// addressing hash set measured slower here (speleo-plan-bench, 2026-12-14).
 class CountedCells {
  public:
   explicit CountedCells(std::size_t grid_size = 0) : stamp_(grid_size, 0) {}
@@ -126,6 +128,7 @@ class InformationReward {
   std::vector<double> table_;                // logistic(table_lo_ + k / table_scale_)
   mutable std::vector<double> p_, d_;
   mutable std::vector<std::uint32_t> idx_;
+  std::vector<std::uint32_t> fresh_;
   InformationStats stats_;
 };
 
