@@ -6,6 +6,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -19,10 +20,6 @@ constexpr std::int64_t kBias = 1 << 20;
     return static_cast<std::uint64_t>(std::clamp<std::int64_t>(v + kBias, 0, 2 * kBias - 1));
   };
   return (c(z) << 42) | (c(y) << 21) | c(x);
-}
-
-[[nodiscard]] std::int64_t unpack_axis(std::uint64_t key, int axis) {
-  return static_cast<std::int64_t>((key >> (21 * axis)) & ((1u << 21) - 1)) - kBias;
 }
 
 }  // namespace
@@ -87,25 +84,30 @@ void ComponentReducer::move_cell(std::uint32_t index, std::uint64_t from, std::u
 bool ComponentReducer::insert(std::vector<MapComponent>& components, MapComponent c) {
   c.cell = cell_of(c.mean);
   if (options_.enabled) {
-    const std::int64_t cx = unpack_axis(c.cell, 0), cy = unpack_axis(c.cell, 1), cz = unpack_axis(c.cell, 2);
+    // The 2 x 2 x 2 cells nearest to the mean: they hold every mean within half a cell of it (the gate keeps
+    // candidates closer than that for the covariances a keyframe carries; a farther one is only not merged).
+    const double inv = 1.0 / options_.hash_cell_m;
+    std::array<std::int64_t, 3> lo{};
+    for (int a = 0; a < 3; ++a) {
+      const double u = static_cast<double>(c.mean[a]) * inv;
+      const double f = std::floor(u);
+      lo[static_cast<std::size_t>(a)] = static_cast<std::int64_t>(f) - (u - f < 0.5 ? 1 : 0);
+    }
     double best_cost = 0.0;
     std::int64_t best = -1;
-    for (std::int64_t dz = -1; dz <= 1; ++dz) {
-      for (std::int64_t dy = -1; dy <= 1; ++dy) {
-        for (std::int64_t dx = -1; dx <= 1; ++dx) {
-          const auto found = cells_.find(pack(cx + dx, cy + dy, cz + dz));
-          if (found == cells_.end()) continue;
-          for (const std::uint32_t k : found->second) {
-            const MapComponent& e = components[k];
-            if (e.keyframe == c.keyframe) continue;
-            const float d2 = (e.mean - c.mean).squaredNorm();
-            if (d2 > static_cast<float>(options_.max_mahalanobis) * (e.trace + c.trace)) continue;
-            const double cost = merge_cost(e, c);
-            if (cost <= options_.max_divergence && (best < 0 || cost < best_cost)) {
-              best_cost = cost;
-              best = k;
-            }
-          }
+    for (int n = 0; n < 8; ++n) {
+      const auto found = cells_.find(pack(lo[0] + (n & 1), lo[1] + ((n >> 1) & 1), lo[2] + ((n >> 2) & 1)));
+      if (found == cells_.end()) continue;
+      for (const std::uint32_t k : found->second) {
+        const MapComponent& e = components[k];
+        if (e.keyframe == c.keyframe) continue;
+        const float d2 = (e.mean - c.mean).squaredNorm();
+        if (d2 > static_cast<float>(options_.max_mahalanobis) * (e.trace + c.trace)) continue;
+        const double cost = merge_cost(e, c);
+        if (cost <= options_.max_divergence &&
+            (best < 0 || cost < best_cost || (cost == best_cost && k < best))) {
+          best_cost = cost;
+          best = k;
         }
       }
     }

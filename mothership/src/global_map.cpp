@@ -137,6 +137,7 @@ occupancy::OccupancyGrid occupancy_in_box(const MapData& map, const OccupancyQue
     throw std::invalid_argument("occupancy query: " + std::to_string(static_cast<std::uint64_t>(voxels)) +
                                 " voxels is over the limit of " + std::to_string(q.max_voxels));
   go.centre = 0.5 * (q.min + q.max);
+  go.lattice_anchor = q.lattice_anchor;
   occupancy::OccupancyGrid grid(go);
 
   // Components by keyframe (the keyframe whose sensor origin raytraces them).

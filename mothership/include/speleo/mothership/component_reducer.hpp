@@ -11,10 +11,11 @@
 /// the pair's mass:
 ///     cost = 0.5 [ log|Sigma| - a log|Sigma_i| - b log|Sigma_j| ]   (nats, >= 0, 0 iff identical).
 /// j is merged into the i of least cost when cost <= max_divergence. Candidates i are found with a spatial
-/// hash of the means (cells of hash_cell_m, the 27 cells around mu_j), gated by an isotropic Mahalanobis
-/// test |mu_i - mu_j|^2 <= gate (tr Sigma_i + tr Sigma_j) before the cost is computed, and never come from
-/// j's own keyframe (EM already separated those). Merges only ever go new -> existing, so the work per
-/// keyframe is K times the candidates in 27 cells, and the result depends only on the order of keyframes.
+/// hash of the means (cells of hash_cell_m, the 2 x 2 x 2 cells nearest mu_j: every mean within half a cell),
+/// gated by an isotropic Mahalanobis test |mu_i - mu_j|^2 <= gate (tr Sigma_i + tr Sigma_j) before the cost
+/// is computed, and never come from j's own keyframe (EM already separated those). Merges only ever go new ->
+/// existing, so the work per keyframe is K times the candidates in 8 cells, and the result depends only on
+/// the order of keyframes.
 
 #include <cstdint>
 #include <unordered_map>

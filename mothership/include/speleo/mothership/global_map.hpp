@@ -73,6 +73,8 @@ struct OccupancyQuery {
   std::uint64_t max_voxels = 50'000'000;
   std::optional<std::uint32_t> robot_id;  ///< only this robot's components
   std::uint64_t seed = 1;
+  /// Voxel boundaries at anchor + k resolution (0: OctoMap's; a ground-truth grid's origin to score on it).
+  Eigen::Vector3d lattice_anchor = Eigen::Vector3d::Zero();
 };
 
 /// Occupancy over the query's box as the robots build it: per keyframe, its components' points (mass /

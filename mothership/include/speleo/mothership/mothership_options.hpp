@@ -11,7 +11,7 @@
 /// robots:                                   # known robots: id and start transform (robot map frame in
 ///   - {id: 1, start_transform: [x, y, z, roll, pitch, yaw]}   #  the mission frame, metres, radians)
 /// keyframes: {max_components: 1024, weight_tolerance: 0.001}  # the component cap per keyframe
-/// reduction: {enabled: true, max_divergence: 0.02, max_mahalanobis: 1.0, hash_cell_m: 0.5}
+/// reduction: {enabled: true, max_divergence: 0.02, max_mahalanobis: 0.25, hash_cell_m: 0.5}
 /// exports: {period_s: 5, octomap_resolution: 0.2, ply_points: 200000, max_range: 10,
 ///           max_points_per_keyframe: 5000, max_voxels: 50000000, trajectory_period_s: 0.5}
 /// journal: {fsync: true}
@@ -48,7 +48,7 @@ struct ReductionOptions {
   /// weighted log-determinant, nats) is at most this.
   double max_divergence = 0.02;
   /// Gate before the merge cost: squared Mahalanobis distance between the means under the summed covariance.
-  double max_mahalanobis = 1.0;
+  double max_mahalanobis = 0.25;
   double hash_cell_m = 0.5;  ///< spatial hash cell edge, metres
 };
 
