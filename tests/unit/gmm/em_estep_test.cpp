@@ -122,5 +122,68 @@ TEST(PointCells, AggregationKeepsCountMeanAndScatterOfEveryPoint) {
   EXPECT_NEAR(var_x, pvar_x, 1e-3 * pvar_x);
 }
 
+TEST(GroupedEStep, SmallPaddedBlocksGiveTheExactLikelihoodAndTheBruteForceBestComponent) {
+  const Fixture f = make_fixture();
+  ComponentsSoa cs;
+  cs.assign(f.model.components(), 1e4f);
+  GroupedEStep estep;
+  estep.set_block_cells(5);  // blocks of 5 cells padded to 8: padding must add nothing
+  estep.set_assignment(std::vector<std::uint32_t>(f.cells.size(), 0));
+  MomentSums sums;
+  (void)estep.run(f.cells, cs, 30.0f, sums);
+  estep.set_assignment(estep.assignment());  // lay out again, now in many groups
+  const EStepResult e = estep.run(f.cells, cs, 30.0f, sums);
+  sensors::PointCloud centred;
+  for (std::size_t i = 0; i < f.cells.size(); ++i)
+    centred.emplace_back(f.cells.mx[i], f.cells.my[i], f.cells.mz[i]);
+  EXPECT_NEAR(e.log_likelihood, f.model.mean_log_likelihood(centred), 1e-4);
+  EXPECT_EQ(e.pairs, f.cells.size() * f.model.size());
+  std::vector<GaussianEvaluator> ev;
+  for (const auto& g : f.model.components()) ev.emplace_back(g);
+  double n_total = 0.0;
+  std::size_t agree = 0;
+  for (std::size_t i = 0; i < f.cells.size(); ++i) {
+    const Eigen::Vector3d x(f.cells.mx[i], f.cells.my[i], f.cells.mz[i]);
+    std::size_t best = 0;
+    for (std::size_t j = 1; j < ev.size(); ++j) {
+      if (ev[j].log_weighted_density(x) > ev[best].log_weighted_density(x)) best = j;
+    }
+    agree += estep.assignment()[i] == best;
+  }
+  for (double v : sums.n) n_total += v;
+  EXPECT_NEAR(n_total, static_cast<double>(f.cells.size()), 1e-3 * static_cast<double>(f.cells.size()));
+  // Ties within float rounding may differ; anything more is a layout bug.
+  EXPECT_GE(static_cast<double>(agree), 0.999 * static_cast<double>(f.cells.size()));
+}
+
+TEST(PointCells, CoarseningMergesTheFineCellsExactly) {
+  std::mt19937_64 rng(9);
+  std::normal_distribution<float> n(0.0f, 1.0f);
+  sensors::PointCloud pts;
+  for (int i = 0; i < 20000; ++i) pts.emplace_back(n(rng), 0.5f * n(rng), 3.0f + 0.1f * n(rng));
+  CellAggregator aggregator;
+  const PointCells fine = aggregator.aggregate(pts, 2000);  // a copy: coarsen() keeps its own storage
+  std::vector<std::uint32_t> parent;
+  const PointCells& coarse = aggregator.coarsen(400, parent);
+  ASSERT_EQ(parent.size(), fine.size());
+  EXPECT_LT(coarse.size(), fine.size() / 2);
+  EXPECT_GT(coarse.size(), 100u);
+  // Brute force: each coarse cell's count, mean and pooled x variance from the fine cells mapped to it.
+  std::vector<double> cnt(coarse.size(), 0.0), sx(coarse.size(), 0.0), sxx(coarse.size(), 0.0);
+  for (std::size_t i = 0; i < fine.size(); ++i) {
+    ASSERT_LT(parent[i], coarse.size());
+    cnt[parent[i]] += fine.n[i];
+    sx[parent[i]] += fine.n[i] * fine.mx[i];
+    sxx[parent[i]] += fine.n[i] * (fine.sxx[i] + double(fine.mx[i]) * fine.mx[i]);
+  }
+  for (std::size_t j = 0; j < coarse.size(); ++j) {
+    ASSERT_GT(cnt[j], 0.0) << "coarse cell " << j << " has no fine cell";
+    EXPECT_NEAR(coarse.n[j], cnt[j], 1e-6);
+    const double mean = sx[j] / cnt[j];
+    EXPECT_NEAR(coarse.mx[j], mean, 1e-5);
+    EXPECT_NEAR(coarse.sxx[j], sxx[j] / cnt[j] - mean * mean, 1e-4);
+  }
+}
+
 }  // namespace
 }  // namespace speleo::gmm::detail

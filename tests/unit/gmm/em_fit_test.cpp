@@ -115,5 +115,40 @@ TEST(EmFit, SameSeedGivesTheSameMixture) {
   for (std::size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a.components()[k].mean, b.components()[k].mean);
 }
 
+TEST(EmFit, CoarseToFineIsCloseToTheReferenceKeepsKAndIsDeterministic) {
+  const auto pts = tunnel_points(4);  // 160x120
+  EmOptions opt;
+  opt.components = 30;
+  const FitResult ref = fit_gmm_reference(pts, opt);
+  opt.target_cells = 4000;
+  opt.coarse_cells = 1000;
+  opt.coarse_iterations = 10;
+  const FitResult a = fit_gmm(pts, opt);
+  const FitResult b = fit_gmm(pts, opt);
+  EXPECT_GT(a.iterations, opt.coarse_iterations);  // it went on to the fine level
+  EXPECT_EQ(a.mixture.size(), 30u);
+  EXPECT_TRUE(a.mixture.validate().empty()) << a.mixture.validate();
+  const double ll = a.mixture.mean_log_likelihood(pts);
+  const double ref_ll = ref.mixture.mean_log_likelihood(pts);
+  EXPECT_GT(ll, ref_ll - 0.1) << "coarse-to-fine " << ll << " reference " << ref_ll;
+  ASSERT_EQ(a.mixture.size(), b.mixture.size());
+  for (std::size_t k = 0; k < a.mixture.size(); ++k) {
+    EXPECT_EQ(a.mixture.components()[k].mean, b.mixture.components()[k].mean);
+    EXPECT_EQ(a.mixture.components()[k].cov, b.mixture.components()[k].cov);
+  }
+}
+
+TEST(EmFit, IterationCapOfTheRobotsStillGetsCloseToTheReference) {
+  const auto pts = tunnel_points(4);
+  EmOptions opt;
+  opt.components = 30;
+  const FitResult ref = fit_gmm_reference(pts, opt);
+  opt.max_iterations = 30;  // deploy/missions: gmm.max_iterations
+  const FitResult fast = fit_gmm(pts, opt);
+  EXPECT_LE(fast.iterations, 30);
+  EXPECT_EQ(fast.mixture.size(), 30u);
+  EXPECT_GT(fast.mixture.mean_log_likelihood(pts), ref.mixture.mean_log_likelihood(pts) - 0.1);
+}
+
 }  // namespace
 }  // namespace speleo::gmm

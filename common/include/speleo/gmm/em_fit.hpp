@@ -6,9 +6,10 @@
 /// - it bins the points into voxel cells of sufficient statistics (detail/point_cells.hpp), so every
 ///   point counts but EM runs on ~14,000 cells instead of every point;
 /// - it seeds with greedy k-means++ and Lloyd iterations on a sample of the cells (detail/em_seeding.hpp);
-/// - it runs adaptive over-relaxed EM in single precision, each cell scored only against the components
-///   within reach of it (detail/em_estep.hpp), responsibilities truncated below e^-truncation_nats of
-///   the cell's best component.
+/// - it runs adaptive over-relaxed EM in single precision on the cells laid out once in spatially
+///   compact blocks, each block scored only against the components within reach of it
+///   (detail/em_estep.hpp), responsibilities truncated below e^-truncation_nats of the cell's best
+///   component.
 /// reference_em.hpp holds the straightforward double-precision EM it is measured against
 /// (docs/benchmarks.md: speleo-bench gmm).
 
@@ -27,8 +28,8 @@ struct PointCells;
 
 struct EmOptions {
   int components = 100;  ///< K
-  /// EM iteration cap. Fits usually converge in 30-45 iterations; a time-boxed robot can cap it
-  /// lower (25: ~19 ms instead of ~27 ms for a 320x240 frame, 0.03 nats/point lower; docs/benchmarks.md).
+  /// EM iteration cap. Fits usually converge in 30-45 iterations; robots cap it at 30 (the mission's
+  /// gmm.max_iterations; docs/benchmarks.md has the time and likelihood of each).
   int max_iterations = 60;
   /// Converged when two consecutive iterations each gain less than this (nats/point).
   double tolerance = 1e-3;
@@ -37,11 +38,12 @@ struct EmOptions {
   /// and runs EM on the cells' sufficient statistics (count, mean, covariance): every point counts.
   /// 0 = one cell per point (exact EM on all points, slow).
   std::size_t target_cells = 14000;
-  /// Coarse-to-fine: seeding and the first coarse_iterations EM iterations run on the fine cells merged
-  /// into about coarse_cells coarser ones; EM then goes on (max_iterations more) on the fine cells.
-  /// 0 (either) = one level.
+  /// Coarse-to-fine (off by default): seeding and the first coarse_iterations EM iterations run on the
+  /// fine cells merged into about coarse_cells coarser ones; EM then goes on (max_iterations more) on
+  /// the fine cells, each starting in its coarse cell's group. Measured on a 320x240 Kinect frame it did
+  /// not pay (a coarse iteration costs over half a fine one; docs/benchmarks.md). 0 (either) = one level.
   std::size_t coarse_cells = 4000;
-  int coarse_iterations = 15;
+  int coarse_iterations = 0;
   int kmeans_iterations = 4;         ///< Lloyd iterations after k-means++ seeding
   int seeding_trials = 3;            ///< greedy k-means++ candidates per centre (1 = plain)
   std::size_t seeding_cells = 2048;  ///< k-means++ and Lloyd run on a random sample of this many cells
