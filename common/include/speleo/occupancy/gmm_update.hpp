@@ -34,7 +34,8 @@ struct GmmUpdateStats {
 /// Samples the mixture's support size of points (capped by options; GmmSampler) and inserts them as one batch
 /// of rays from @p sensor_origin (OccupancyGrid::insert_points). The mixture and origin are in the grid's
 /// frame.
-/// @throws std::invalid_argument on bad options or a covariance that is not positive definite.
+/// @throws std::invalid_argument on bad options or a mixture GmmSampler rejects (a covariance that is not
+/// positive definite, a negative weight, weights summing to 0).
 [[nodiscard]] GmmUpdateStats update_from_gmm(OccupancyGrid& grid, const gmm::GaussianMixture& mixture,
                                              const Eigen::Vector3d& sensor_origin, std::mt19937_64& rng,
                                              const GmmUpdateOptions& options = {});
