@@ -15,6 +15,9 @@ target_link_libraries(speleo-mission PRIVATE speleo::mission CLI11::CLI11 speleo
 # The robot executable is found by its build path unless --robot-bin says otherwise.
 target_compile_definitions(speleo-mission PRIVATE SPELEO_ROBOT_EXECUTABLE="$<TARGET_FILE:speleo-robot>")
 add_dependencies(speleo-mission speleo-robot)
+# The relay and its Earth station (issue 6), started when the mission file has a relay: section.
+target_compile_definitions(speleo-mission PRIVATE SPELEO_RELAY_EXECUTABLE="$<TARGET_FILE:speleo-relay>")
+add_dependencies(speleo-mission speleo-relay)
 # The mothership (issue 5), started first and stopped last when the mission's mothership is enabled.
 target_compile_definitions(speleo-mission PRIVATE SPELEO_MOTHERSHIP_EXECUTABLE="$<TARGET_FILE:speleo-mothership>")
 add_dependencies(speleo-mission speleo-mothership)

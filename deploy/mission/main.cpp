@@ -72,6 +72,7 @@ int main(int argc, char** argv) {
     if (*own_opt) run.record_own_only = own_only;
     run.robot_executable = robot_bin;
     run.mothership_executable = SPELEO_MOTHERSHIP_EXECUTABLE;
+    run.relay_executable = SPELEO_RELAY_EXECUTABLE;
     if (!std::filesystem::exists(run.robot_executable))
       throw std::invalid_argument("--robot-bin: " + robot_bin + " does not exist");
 

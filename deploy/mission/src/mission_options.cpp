@@ -68,9 +68,10 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"mission", "duration_s", "stop_when_settled", "stop_timeout_s", "world", "skip_missing", "dds",
-            "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership"});
+            "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership", "relay"});
   MissionOptions m;
   m.file = path;
+  m.relay = top.has("relay");
   m.name = top.text("mission", m.name);
   m.duration_s = top.number("duration_s", m.duration_s, 1.0, 86400.0);
   m.stop_when_settled = top.boolean("stop_when_settled", m.stop_when_settled);

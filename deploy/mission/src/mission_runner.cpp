@@ -93,7 +93,7 @@ bool MissionOutcome::ok() const {
   for (const RobotOutcome& r : robots) {
     if (!r.problem.empty()) return false;
   }
-  return !robots.empty();
+  return !robots.empty() && services_ok;
 }
 
 MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& run,
@@ -127,6 +127,22 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
                        dir / "mothership.log");
     std::cout << "  mothership started (pid " << mothership.pid << "), exports in " << dir.string()
               << std::endl;
+  }
+  // The relay chain and the Earth station (issue 6): started first, on one mission clock, stopped last.
+  std::vector<std::pair<std::string, Child>> services;
+  if (mission.relay) {
+    const auto epoch = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                           std::chrono::system_clock::now().time_since_epoch())
+                           .count();
+    for (const std::string role : {"earth", "run"}) {
+      const std::string name = role == "run" ? "relay" : "earth";
+      services.emplace_back(name,
+                            start({run.relay_executable.string(), role, mission.file.string(), "--output",
+                                   run.output_dir.string(), "--epoch-ns", std::to_string(epoch), "--domain",
+                                   std::to_string(mission.domain_id), "--transport", mission.transport},
+                                  run.output_dir / (name + ".log")));
+      std::cout << "  " << name << " started (pid " << services.back().second.pid << ")" << std::endl;
+    }
   }
   std::vector<Child> children(mission.robots.size());
   std::vector<bool> started(mission.robots.size(), false);
@@ -203,6 +219,22 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  for (auto& [name, c] : services) {
+    c.poll();
+    if (c.pid > 0 && !c.exit_code) kill(c.pid, SIGTERM);
+  }
+  for (auto& [name, c] : services) {
+    while (c.pid > 0 && !c.exit_code && Clock::now() < stop_deadline + std::chrono::seconds(5)) {
+      c.poll();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (c.pid > 0 && !c.exit_code) {
+      kill(c.pid, SIGKILL);
+      int status = 0;
+      waitpid(c.pid, &status, 0);
+      c.exit_code = 128 + SIGKILL;
+    }
+  }
   if (mothership.pid > 0) {
     mothership.poll();
     if (!mothership.exit_code) kill(mothership.pid, SIGTERM);
@@ -265,6 +297,12 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     }
     report["robots"].push_back(jr);
     outcome.robots.push_back(r);
+  }
+  for (const auto& [name, c] : services) {
+    report["services"].push_back({{"name", name},
+                                  {"exit_code", c.exit_code.value_or(-1)},
+                                  {"log", (run.output_dir / (name + ".log")).string()}});
+    if (c.exit_code.value_or(-1) != 0) outcome.services_ok = false;
   }
   write_text(run.output_dir / "mission.json", report.dump(2) + "\n");
   return outcome;

@@ -104,6 +104,9 @@ struct MissionOptions {
   bool camera_noise = true;
   std::vector<MissionRobot> robots;
   MissionMothership mothership;
+  /// The file has a `relay:` section: speleo-mission starts speleo-relay and its Earth station, which read
+  /// and validate that section themselves.
+  bool relay = false;
 };
 
 /// @brief Loads and validates @p path. @throws io::ReadError naming the file and the field

@@ -23,7 +23,8 @@ struct RunOptions {
   std::optional<bool> record_own_only;     ///< overrides grid.record_own_only
   std::filesystem::path robot_executable;  ///< speleo-robot
   std::filesystem::path
-      mothership_executable;  ///< speleo-mothership (when the mission's mothership is enabled)
+      mothership_executable;               ///< speleo-mothership (when the mission's mothership is enabled)
+  std::filesystem::path relay_executable;  ///< speleo-relay (started when the mission has a relay: section)
 };
 
 /// @brief What happened to one robot.
@@ -42,6 +43,7 @@ struct MissionOutcome {
   double wall_s = 0.0;
   bool all_settled = false;
   std::string stop_reason;  ///< settled | duration | signal | robot_failed
+  bool services_ok = true;  ///< the relay and Earth station (when started) exited 0
   [[nodiscard]] bool ok() const;
 };
 
