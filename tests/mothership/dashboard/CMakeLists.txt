@@ -14,3 +14,11 @@ if(SPELEO_NODE)
   set_tests_properties(dashboard_js_unit PROPERTIES LABELS "dashboard" TIMEOUT 60)
 endif()
 
+# End to end (label "browser"): a short real mission (speleo-mission: mothership + 2 robots, DDS domain 70)
+# exports into a scratch folder; speleo-mothership --serve serves it with the built page; headless Chromium
+# (playwright-core, Debian's /usr/bin/chromium) checks it against the export's own files. Skips (77) with
+# the reason when node, Chromium or the built page is missing. Screenshot: BUILD/tests/artifacts/dashboard.png.
+add_test(NAME dashboard_browser
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/browser_test.sh" "${CMAKE_BINARY_DIR}" "${CMAKE_SOURCE_DIR}")
+set_tests_properties(dashboard_browser PROPERTIES LABELS "browser;dashboard" TIMEOUT 300 SKIP_RETURN_CODE 77
+                                                  RUN_SERIAL TRUE)
