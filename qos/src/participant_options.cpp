@@ -28,6 +28,11 @@ bool is_ipv4(const std::string& text) {
   return inet_pton(AF_INET, text.c_str(), &addr) == 1;
 }
 
+constexpr std::uint32_t kUdpIpHeaderBytes = 28;  // UDP 8 + IPv4 20
+constexpr std::uint32_t kLastMessageHeaderBytes =
+    116;  // RTPS 20 + INFO_DST 16 + INFO_TS 12 + DATA_FRAG 36 + HB 32
+constexpr std::uint32_t kHeartbeatDatagramBytes = 96;  // RTPS 20 + INFO_DST 16 + HEARTBEAT 32 + UDP/IP 28
+
 Duration_t to_duration(double seconds) {
   const auto sec = static_cast<std::int32_t>(std::floor(seconds));
   const auto nsec = static_cast<std::uint32_t>(std::llround((seconds - sec) * 1e9));
@@ -40,6 +45,8 @@ void add_udp_transport(const ParticipantOptions& options, DomainParticipantQos& 
   udp->interfaceWhiteList = t.interface_whitelist;
   udp->receiveBufferSize = t.receive_buffer_bytes;
   udp->sendBufferSize = t.send_buffer_bytes;
+  if (options.link_budget && options.link_budget->mtu_bytes > 0)
+    udp->maxMessageSize = options.link_budget->mtu_bytes - kUdpIpHeaderBytes;
   if (options.wrap_udp_transport) {
     qos.transport().user_transports.push_back(options.wrap_udp_transport(udp));
   } else {
@@ -91,6 +98,17 @@ void LinkBudget::validate() const {
   if (bytes_per_period > static_cast<std::uint32_t>(INT32_MAX))
     refuse("link_budget.bytes_per_period", "must fit a signed 32-bit integer");
   if (period_ms < 1 || period_ms > 10000) refuse("link_budget.period_ms", "must be in 1..10000");
+  if (mtu_bytes != 0 && (mtu_bytes < 576 || mtu_bytes > 65535))
+    refuse("link_budget.mtu_bytes", "must be 0 (Fast DDS defaults) or in 576..65535");
+  if (link_budget_reserve(*this) + 512 > bytes_per_period)
+    refuse("link_budget.bytes_per_period", "leaves under 512 bytes once the headers are reserved");
+}
+
+std::uint32_t link_budget_reserve(const LinkBudget& budget) {
+  if (budget.mtu_bytes == 0) return 0;
+  const std::uint32_t datagram = budget.mtu_bytes - kUdpIpHeaderBytes;
+  const std::uint32_t datagrams = (budget.bytes_per_period + datagram - 1) / datagram;
+  return kUdpIpHeaderBytes * datagrams + kLastMessageHeaderBytes + kHeartbeatDatagramBytes;
 }
 
 void ParticipantOptions::validate() const {
@@ -110,7 +128,7 @@ std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_con
   auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();
   fc->name = kLinkBudgetFlowController;
   fc->scheduler = eprosima::fastdds::rtps::FlowControllerSchedulerPolicy::FIFO;
-  fc->max_bytes_per_period = static_cast<std::int32_t>(budget.bytes_per_period);
+  fc->max_bytes_per_period = static_cast<std::int32_t>(budget.bytes_per_period - link_budget_reserve(budget));
   fc->period_ms = budget.period_ms;
   return fc;
 }

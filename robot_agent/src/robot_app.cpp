@@ -5,6 +5,7 @@
 #include "speleo/robot_agent/robot_app.hpp"
 
 #include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <cmath>
@@ -25,8 +26,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-constexpr double kOdometryScheduleFactor = 0.95;
-
 [[nodiscard]] double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -45,18 +44,24 @@ constexpr double kOdometryScheduleFactor = 0.95;
          1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
 }
 
-/// mean, p50, p95, max of a sample (zeros when empty).
+/// This thread's CPU time (CLOCK_THREAD_CPUTIME_ID), milliseconds.
+[[nodiscard]] double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+
+/// mean, p50, p95, p99, max of a sample (zeros when empty).
 [[nodiscard]] nlohmann::json summary(std::vector<double> v) {
-  if (v.empty()) return {{"count", 0}, {"mean", 0.0}, {"p50", 0.0}, {"p95", 0.0}, {"max", 0.0}};
+  if (v.empty()) return {{"count", 0}, {"mean", 0.0}, {"p50", 0.0}, {"p95", 0.0}, {"p99", 0.0}, {"max", 0.0}};
   std::sort(v.begin(), v.end());
   const auto at = [&](double q) {
     return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
   };
-  return {{"count", v.size()},
-          {"mean", std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size())},
-          {"p50", at(0.5)},
-          {"p95", at(0.95)},
-          {"max", v.back()}};
+  return {
+      {"count", v.size()}, {"mean", std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size())},
+      {"p50", at(0.5)},    {"p95", at(0.95)},
+      {"p99", at(0.99)},   {"max", v.back()}};
 }
 
 [[nodiscard]] occupancy::OccupancyGridOptions grid_options(const LocalGridOptions& g,
@@ -108,6 +113,11 @@ RobotApp::RobotApp(RobotOptions options)
   if (options_.grid.record_own_only)
     own_grid_ =
         std::make_unique<occupancy::OccupancyGrid>(grid_options(options_.grid, Eigen::Vector3d::Zero()));
+  {
+    occupancy::GmmUpdateOptions uo;
+    uo.max_range = options_.grid.max_range;
+    grid_worker_ = std::make_unique<GridWorker>(grid_, own_grid_.get(), rng_, uo);
+  }
   for (const PeerOptions& p : options_.peers) {
     PeerProgress progress;
     progress.to_own_frame = options_.start_transform.inverse() * p.start_transform;  // T_ij = T_i^-1 T_j
@@ -127,22 +137,20 @@ RobotApp::RobotApp(RobotOptions options)
       [this](const idl::ReceivedKeyframe& kf, const speleo::Keyframe&) { on_peer_keyframe(kf); });
   odometry_out_ = std::make_unique<qos::TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>>(
       *participant_, idl::kOdometry);
-  odometry_in_ = std::make_unique<qos::TopicReader<speleo::Odometry, speleo::OdometryPubSubType>>(
-      *participant_, idl::kOdometry, [this](const speleo::Odometry& m) {
-        if (m.robot_id() != options_.robot_id) ++odometry_received_;
-      });
   status_out_ = std::make_unique<qos::TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
       *participant_, idl::kRobotStatus);
-  status_in_ = std::make_unique<qos::TopicReader<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
-      *participant_, idl::kRobotStatus, [this](const speleo::RobotStatus& s) { on_peer_status(s); });
+  std::vector<std::uint32_t> peer_ids;
+  for (const PeerOptions& p : options_.peers) peer_ids.push_back(p.id);
+  peer_monitor_ = std::make_unique<PeerMonitor>(
+      *participant_, options_.robot_id, peer_ids, [this](const speleo::RobotStatus& s) { on_peer_status(s); },
+      [this](std::uint32_t peer, PeerChange change) { on_peer_change(peer, change); });
 }
 
 RobotApp::~RobotApp() {
   request_stop();
   if (odometry_thread_.joinable()) odometry_thread_.join();
   // Readers first (no callback may reach a half-destroyed object), then writers, then the participant.
-  status_in_.reset();
-  odometry_in_.reset();
+  peer_monitor_.reset();
   keyframes_in_.reset();
   status_out_.reset();
   odometry_out_.reset();
@@ -184,7 +192,12 @@ int RobotApp::run(bool exit_when_settled) {
       const auto now = Clock::now();
       if (now >= next_status) {
         publish_status();
+        io::write_file_atomic(options_.output_dir / "stats.json", stats_json());  // live view, 1 Hz
         next_status += std::chrono::seconds(1);
+      }
+      if (peer_change_pending_.exchange(false)) {
+        publish_status();
+        io::write_file_atomic(options_.output_dir / "stats.json", stats_json());
       }
       if (phase_ == RobotPhase::kInputDone && settled()) set_phase(RobotPhase::kSettled);
       if (phase_ == RobotPhase::kSettled && !written_settled) {
@@ -196,14 +209,21 @@ int RobotApp::run(bool exit_when_settled) {
       if (have_frame && now >= frame_due) break;
       std::unique_lock lock(queue_mutex_);
       queue_changed_.wait_until(lock, std::min(next_status, frame_due),
-                                [&] { return stop_ || !queue_.empty(); });
+                                [&] { return stop_ || !queue_.empty() || peer_change_pending_; });
     }
     if (stop_) break;
-    if (Clock::now() - frame_due > std::chrono::milliseconds(50)) ++frames_late_;
+    const auto started = Clock::now();
+    if (started - frame_due > std::chrono::milliseconds(50)) ++frames_late_;
+    frame_start_lag_ms_.push_back(std::chrono::duration<double, std::milli>(started - frame_due).count());
+    const double cpu0 = thread_cpu_ms();
     process_frame(frame);
+    frame_cpu_ms_.push_back(thread_cpu_ms() - cpu0);
+    frame_wall_ms_.push_back(ms_since(started));
   }
   stop_ = true;
   if (odometry_thread_.joinable()) odometry_thread_.join();
+  offered_misses_at_stop_ = odometry_out_->listener().events().offered_deadline_missed;
+  odometry_stopped_ = true;
   drain_peer_keyframes();
   write_outputs();
   return 0;
@@ -226,8 +246,7 @@ void RobotApp::process_frame(Frame& frame) {
     last_frame_time_s_ = frame.time_s;
     body_pose_ = body;
   }
-  grid_.recentre(body.translation());
-  if (own_grid_) own_grid_->recentre(body.translation());
+  grid_worker_->recentre(body.translation());
 
   const sensors::PointCloud points = camera_.to_points(frame.depth);
   if (points.size() < static_cast<std::size_t>(4 * options_.components)) {
@@ -249,13 +268,7 @@ void RobotApp::process_frame(Frame& frame) {
 void RobotApp::add_keyframe(const gmm::KeyframeGmm& kf_own_frame, bool own,
                             const geometry::Pose& to_own_frame, const gmm::KeyframeGmm& kf_source_frame) {
   map_ = map_.empty() ? kf_own_frame.mixture : gmm::merge({map_, kf_own_frame.mixture});
-  occupancy::GmmUpdateOptions uo;
-  uo.max_range = options_.grid.max_range;
-  const auto t0 = Clock::now();
-  (void)occupancy::update_from_keyframe(grid_, kf_source_frame, to_own_frame, rng_, uo);
-  if (own && own_grid_)
-    (void)occupancy::update_from_keyframe(*own_grid_, kf_source_frame, to_own_frame, rng_, uo);
-  (own ? own_update_ms_ : peer_update_ms_).push_back(ms_since(t0));
+  grid_worker_->update(kf_source_frame, to_own_frame, own);  // raytraced on the worker thread, in order
 }
 
 void RobotApp::on_peer_keyframe(const idl::ReceivedKeyframe& kf) {
@@ -315,12 +328,28 @@ void RobotApp::on_peer_status(const speleo::RobotStatus& s) {
   }
 }
 
+void RobotApp::on_peer_change(std::uint32_t peer, PeerChange change) {
+  std::cout << "robot " << options_.robot_id << ": peer " << peer << " " << to_string(change)
+            << (change == PeerChange::kLost ? " (odometry liveliness lease expired)" : "") << std::endl;
+  peer_change_pending_ = true;
+  { const std::lock_guard lock(queue_mutex_); }
+  queue_changed_.notify_all();
+}
+
 bool RobotApp::settled() const {
   const std::lock_guard lock(peers_mutex_);
   for (const auto& [id, p] : peers_) {
+    if (peer_monitor_->peer(id).lost) continue;  // a lost peer publishes nothing more: do not wait for it
     if (!p.input_done || p.applied < p.final_published) return false;
   }
-  return true;
+  return grid_worker_->idle();  // every applied keyframe is in the grid
+}
+
+std::uint64_t RobotApp::deadline_misses() const {
+  const std::uint64_t offered = odometry_stopped_
+                                    ? offered_misses_at_stop_.load()
+                                    : odometry_out_->listener().events().offered_deadline_missed;
+  return offered + peer_monitor_->deadline_misses();
 }
 
 void RobotApp::publish_status() {
@@ -340,8 +369,7 @@ void RobotApp::publish_status() {
   }
   s.peer_keyframes_applied(applied);
   s.sequence_gaps(rs.sequence_gaps);
-  s.deadline_misses(odometry_out_->listener().events().offered_deadline_missed +
-                    odometry_in_->events().requested_deadline_missed);
+  s.deadline_misses(deadline_misses());
   s.message(to_string(phase_.load()));
   if (status_out_->write(s)) ++status_published_;
   io::write_file_atomic(
@@ -350,11 +378,10 @@ void RobotApp::publish_status() {
 }
 
 void RobotApp::odometry_loop() {
-  // The odometry QoS deadline equals the nominal period (100 ms at 10 Hz), which leaves no room for timer
-  // wake-up jitter: on an exact 100 ms schedule about every other period was counted as missed. Writing
-  // 5 % ahead of the period keeps every gap under the deadline.
+  // Exactly the configured rate (10 Hz) on an absolute schedule; the QoS deadline (150 ms, see
+  // speleo_qos.xml) allows half a period of wake-up jitter, so a miss means a pose really went missing.
   const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(kOdometryScheduleFactor / options_.odometry_rate_hz));
+      std::chrono::duration<double>(1.0 / options_.odometry_rate_hz));
   speleo::Odometry msg;
   msg.robot_id(options_.robot_id);
   std::uint64_t seq = 0;
@@ -392,7 +419,8 @@ std::string RobotApp::stats_json() const {
   const KeyframePublisherStats ks = keyframes_out_->stats();
   const KeyframeSubscriberStats rs = keyframes_in_->stats();
   const qos::WriterEvents ow = odometry_out_->listener().events();
-  const qos::ReaderEvents orr = odometry_in_->events();
+  const qos::ReaderEvents orr = peer_monitor_->odometry_events();
+  const std::map<std::uint32_t, PeerLiveness> liveness = peer_monitor_->peers();
   const double wall_s = std::chrono::duration<double>(Clock::now() - start_).count();
   const double cpu_s = process_cpu_s();
   json peers = json::object();
@@ -402,6 +430,16 @@ std::string RobotApp::stats_json() const {
     for (const auto& [id, p] : peers_) {
       applied += p.applied;
       json j = {{"applied", p.applied}, {"input_done", p.input_done}, {"final_published", p.final_published}};
+      const auto l = liveness.find(id);
+      const PeerLiveness pl = l == liveness.end() ? PeerLiveness{} : l->second;
+      j["alive"] = pl.alive;
+      j["lost"] = pl.lost;
+      j["left"] = pl.left;
+      j["times_lost"] = pl.times_lost;
+      j["lost_at_unix_ms"] = pl.lost_at_unix_ms;
+      j["odometry_received"] = pl.odometry_received;
+      j["deadline_misses"] = pl.deadline_misses;
+      j["deadline_misses_after_gone"] = pl.deadline_misses_after_gone;
       if (const auto it = rs.peers.find(id); it != rs.peers.end()) {
         j["received"] = it->second.received;
         j["sequence_gaps"] = it->second.gaps;
@@ -416,7 +454,12 @@ std::string RobotApp::stats_json() const {
   for (std::size_t i = 1; i < idl::kKeyframeRejectionCount; ++i) {
     rejected[std::string(to_string(static_cast<idl::KeyframeRejection>(i)))] = rs.rejected_by_reason[i];
   }
-  const auto counts = grid_.counts();
+  const GridWorkerStats gw = grid_worker_->stats();
+  std::array<std::size_t, 3> counts{};
+  {
+    const auto hold = grid_worker_->lock();
+    counts = grid_.counts();
+  }
   json j = {
       {"robot_id", options_.robot_id},
       {"state", to_string(phase_.load())},
@@ -434,20 +477,33 @@ std::string RobotApp::stats_json() const {
       {"peer_keyframes_rejected_by_reason", rejected},
       {"unknown_peer_keyframes", unknown_peer_keyframes_},
       {"sequence_gaps", rs.sequence_gaps},
-      {"deadline_misses", ow.offered_deadline_missed + orr.requested_deadline_missed},
+      {"deadline_misses", deadline_misses()},
+      {"peers_lost", peer_monitor_->peers_lost()},
       {"odometry",
        {{"published", odometry_published_.load()},
         {"write_failures", odometry_failures_.load()},
-        {"received", odometry_received_.load()},
-        {"offered_deadline_missed", ow.offered_deadline_missed},
-        {"requested_deadline_missed", orr.requested_deadline_missed},
+        {"received", peer_monitor_->odometry_received()},
+        {"offered_deadline_missed",
+         odometry_stopped_ ? offered_misses_at_stop_.load() : ow.offered_deadline_missed},
+        {"offered_deadline_missed_after_stop",
+         odometry_stopped_ ? ow.offered_deadline_missed - offered_misses_at_stop_.load() : 0},
+        {"requested_deadline_missed_live_peers", peer_monitor_->deadline_misses()},
+        {"requested_deadline_missed_all", orr.requested_deadline_missed},
         {"rate_hz", options_.odometry_rate_hz},
-        {"schedule_period_ms", 1000.0 * kOdometryScheduleFactor / options_.odometry_rate_hz}}},
+        {"schedule_period_ms", 1000.0 / options_.odometry_rate_hz}}},
       {"status_published", status_published_.load()},
       {"peers", peers},
+      {"frame_wall_ms", summary(frame_wall_ms_)},
+      {"frame_cpu_ms", summary(frame_cpu_ms_)},
+      {"frame_start_lag_ms", summary(frame_start_lag_ms_)},
       {"fit_ms", summary(fit_ms_)},
-      {"own_grid_update_ms", summary(own_update_ms_)},
-      {"peer_grid_update_ms", summary(peer_update_ms_)},
+      {"own_grid_update_ms", summary(gw.own_update_ms)},
+      {"peer_grid_update_ms", summary(gw.peer_update_ms)},
+      {"grid_worker",
+       {{"jobs_done", gw.jobs_done},
+        {"queue_full_waits", gw.full_waits},
+        {"max_queue_depth", gw.max_depth},
+        {"queue_wait_ms", summary(gw.queue_wait_ms)}}},
       {"peer_apply_latency_ms", summary(peer_latency_ms_)},
       {"cpu",
        {{"wall_s", wall_s},
@@ -475,14 +531,18 @@ std::string RobotApp::stats_json() const {
 
 void RobotApp::write_outputs() {
   const std::filesystem::path& dir = options_.output_dir;
-  write_grid_file(dir / "grid.bin", grid_, options_.robot_id);
-  if (own_grid_) write_grid_file(dir / "grid_own.bin", *own_grid_, options_.robot_id);
-  sensors::PointCloud occupied;
-  for (std::uint32_t i = 0; i < grid_.size(); ++i) {
-    if (grid_.occupancy(i) == occupancy::Occupancy::occupied)
-      occupied.push_back(grid_.voxel_centre(i).cast<float>());
+  grid_worker_->drain();
+  {
+    const auto hold = grid_worker_->lock();
+    write_grid_file(dir / "grid.bin", grid_, options_.robot_id);
+    if (own_grid_) write_grid_file(dir / "grid_own.bin", *own_grid_, options_.robot_id);
+    sensors::PointCloud occupied;
+    for (std::uint32_t i = 0; i < grid_.size(); ++i) {
+      if (grid_.occupancy(i) == occupancy::Occupancy::occupied)
+        occupied.push_back(grid_.voxel_centre(i).cast<float>());
+    }
+    io::write_ply(dir / "grid_occupied.ply", occupied);
   }
-  io::write_ply(dir / "grid_occupied.ply", occupied);
   if (!map_.empty()) io::write_map_json(dir / "map.json", gmm::KeyframeGmm{map_, geometry::Pose()});
   io::write_file_atomic(dir / "stats.json", stats_json());
   io::write_file_atomic(

@@ -100,11 +100,13 @@ void read_dds(const Fields& f, RobotOptions& o) {
   }
   if (f.has("link_budget") && !f.raw("link_budget").IsNull()) {
     const Fields b = f.child("link_budget");
-    b.only({"bytes_per_period", "period_ms"});
+    b.only({"bytes_per_period", "period_ms", "mtu_bytes"});
     qos::LinkBudget budget;
     budget.bytes_per_period =
         static_cast<std::uint32_t>(b.integer("bytes_per_period", budget.bytes_per_period, 64, 1 << 30, true));
     budget.period_ms = static_cast<std::uint64_t>(b.integer("period_ms", budget.period_ms, 1, 60000, true));
+    // qos::LinkBudget::mtu_bytes: 0 (Fast DDS defaults) unless set; 1500 measured no better (benchmarks.md).
+    budget.mtu_bytes = static_cast<std::uint32_t>(b.integer("mtu_bytes", 0, 0, 65535, false));
     o.dds.link_budget = budget;
   }
 }

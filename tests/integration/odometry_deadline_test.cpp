@@ -1,5 +1,5 @@
 /// @file odometry_deadline_test.cpp
-/// @brief The odometry topic's 100 ms deadline: misses are counted on both sides when a writer goes silent.
+/// @brief The odometry topic's 150 ms deadline: misses are counted on both sides when a writer goes silent.
 
 #include <iostream>
 
@@ -20,7 +20,7 @@ TEST_P(OdometryDeadline, MissesAreCountedWhenTheWriterGoesSilentAndNotBefore) {
   const ScratchDir dir;
   ChildProcess watch(probe_args("watch-odometry", c, {"--expect-misses", "5", "--timeout-s", "20"}),
                      dir / "watch.log");
-  // 20 Hz for 1 s (within the 100 ms deadline), then 1.5 s of silence: about 15 missed periods.
+  // 20 Hz for 1 s (within the 150 ms deadline), then 1.5 s of silence: about 10 missed periods.
   ChildProcess pub(
       probe_args("publish-odometry", c,
                  {"--rate-hz", "20", "--active-s", "1", "--silent-s", "1.5", "--wait-readers", "1"}),
@@ -39,11 +39,12 @@ TEST_P(OdometryDeadline, MissesAreCountedWhenTheWriterGoesSilentAndNotBefore) {
             << watch_report["requested_deadline_missed"] << " after " << watch_report["received"]
             << " samples\n";
   EXPECT_GE(pub_report["written"].get<int>(), 19);
-  // Writing every 50 ms never misses a 100 ms deadline (one miss allowed for a stalled shared CPU).
+  // Writing every 50 ms never misses a 150 ms deadline (one miss allowed for a stalled shared CPU).
   EXPECT_LE(pub_report["offered_deadline_missed_active"].get<int>(), 1);
-  // 1.5 s of silence is 15 periods; the callback fires once per period.
-  EXPECT_GE(pub_report["offered_deadline_missed_silent"].get<int>(), 10);
-  EXPECT_LE(pub_report["offered_deadline_missed_silent"].get<int>(), 16);
+  // 1.5 s of silence is 10 deadline periods of 150 ms; the callback fires once per period (the 10th races
+  // the end of the silence).
+  EXPECT_GE(pub_report["offered_deadline_missed_silent"].get<int>(), 8);
+  EXPECT_LE(pub_report["offered_deadline_missed_silent"].get<int>(), 11);
   EXPECT_GE(watch_report["requested_deadline_missed"].get<int>(), 5);
   EXPECT_GE(watch_report["received"].get<int>(), 10);  // best effort on loopback: nearly all of ~20
 }

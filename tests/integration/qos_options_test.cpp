@@ -81,6 +81,22 @@ TEST(QosOptions, LinkBudgetBecomesAFlowControllerBuiltInCpp) {
   EXPECT_STREQ(w.publish_mode().flow_controller_name, kLinkBudgetFlowController);
 }
 
+TEST(QosOptions, LinkBudgetWithAnMtuCapsDatagramsAndReservesWhatTheControllerDoesNotCount) {
+  ParticipantOptions o = loopback(0);
+  o.link_budget = LinkBudget{3125, 100, 1500};
+  const DomainParticipantQos qos = make_participant_qos(o);
+  ASSERT_EQ(qos.transport().user_transports.size(), 1u);
+  EXPECT_EQ(qos.transport().user_transports[0]->maxMessageSize, 1500u - 28u);
+  // Three 1472-byte datagrams fit 3125 B: 3 x 28 B of UDP/IP, one message's 116 B of RTPS headers beyond
+  // its payload, one 96 B heartbeat datagram.
+  const std::uint32_t reserve = 3 * 28 + 116 + 96;
+  EXPECT_EQ(link_budget_reserve(*o.link_budget), reserve);
+  ASSERT_EQ(qos.flow_controllers().size(), 1u);
+  EXPECT_EQ(qos.flow_controllers()[0]->max_bytes_per_period, static_cast<std::int32_t>(3125 - reserve));
+  o.link_budget = LinkBudget{3125, 100, 100};
+  EXPECT_NE(error_of(o).find("link_budget.mtu_bytes"), std::string::npos);
+}
+
 TEST(QosOptions, InvalidOptionsAreRefusedWithTheFieldNamed) {
   ParticipantOptions o = loopback(300);
   EXPECT_NE(error_of(o).find("dds.domain_id"), std::string::npos);

@@ -229,6 +229,7 @@ int bench_throughput(const BenchOptions& o) {
         {"components", o.components},
         {"link_budget_bytes_per_period", o.link_budget_bytes},
         {"link_budget_period_ms", o.link_budget_period_ms},
+        {"link_mtu_bytes", o.link_mtu_bytes},
         {"budget_bytes_per_s", budget_bps},
         {"window_ms", o.window_ms},
         {"domain_id", o.domain_id}}},
@@ -240,10 +241,11 @@ int bench_throughput(const BenchOptions& o) {
     if (t != "udp") throw std::invalid_argument("bench-throughput counts UDP datagrams: --transports udp");
     // ~ 4.1 KB per K = 100 keyframe at budget_bps, with margin.
     const double timeout_s = static_cast<double>(o.count) * 6000.0 / budget_bps + 30.0;
-    const PairRun run = run_pair(o, t, domain++, {"--count-wire", "--window-ms", std::to_string(o.window_ms)},
-                                 {"--link-budget-bytes", std::to_string(o.link_budget_bytes),
-                                  "--link-budget-period-ms", std::to_string(o.link_budget_period_ms)},
-                                 timeout_s);
+    const PairRun run = run_pair(
+        o, t, domain++, {"--count-wire", "--window-ms", std::to_string(o.window_ms)},
+        {"--link-budget-bytes", std::to_string(o.link_budget_bytes), "--link-budget-period-ms",
+         std::to_string(o.link_budget_period_ms), "--link-mtu-bytes", std::to_string(o.link_mtu_bytes)},
+        timeout_s);
     nlohmann::json r = {{"ok", run.ok}, {"conditions", run.conditions}};
     if (run.ok) {
       const nlohmann::json& wire = run.receiver["wire"];
@@ -254,6 +256,7 @@ int bench_throughput(const BenchOptions& o) {
       r["bytes_per_keyframe"] =
           run.publisher["bytes"].get<double>() / std::max(1.0, run.publisher["written"].get<double>());
       r["active_s"] = wire["active_s"];
+      r["flow_controller_bytes_per_period"] = run.publisher["flow_controller_bytes_per_period"];
       r["total"] = wire["total"];
       r["ip"] = window_stats(w, o.window_ms, budget_bps, 0);
       r["payload"] = window_stats(w, o.window_ms, budget_bps, 1);

@@ -27,6 +27,7 @@ struct PublishKeyframesOptions {
   /// link budget, qos::use_link_budget), asynchronously.
   std::uint32_t link_budget_bytes = 0;
   std::uint64_t link_budget_period_ms = 100;
+  std::uint32_t link_mtu_bytes = 0;  ///< qos::LinkBudget::mtu_bytes (0: Fast DDS defaults)
 };
 
 struct ReceiveKeyframesOptions {
@@ -51,6 +52,7 @@ struct BenchOptions {
   double rate_hz = 200.0;  ///< latency: publishing rate; throughput: 0 (saturating)
   std::uint32_t link_budget_bytes = 3125;
   std::uint64_t link_budget_period_ms = 100;
+  std::uint32_t link_mtu_bytes = 0;
   double window_ms = 1000.0;
   std::filesystem::path output;
   std::filesystem::path work_dir = "/tmp";

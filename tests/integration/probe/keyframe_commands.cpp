@@ -63,7 +63,7 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
 
   qos::ParticipantOptions part = participant_options(o.common, "probe-keyframe-pub");
   if (o.link_budget_bytes > 0)
-    part.link_budget = qos::LinkBudget{o.link_budget_bytes, o.link_budget_period_ms};
+    part.link_budget = qos::LinkBudget{o.link_budget_bytes, o.link_budget_period_ms, o.link_mtu_bytes};
   qos::Participant participant(part);
   robot_agent::KeyframePublisherOptions popt;
   popt.robot_id = o.common.robot_id;
@@ -98,6 +98,10 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   report["acknowledged"] = acked;
   report["link_budget_bytes"] = o.link_budget_bytes;
   report["link_budget_period_ms"] = o.link_budget_period_ms;
+  report["link_mtu_bytes"] = o.link_mtu_bytes;
+  if (part.link_budget)
+    report["flow_controller_bytes_per_period"] =
+        qos::make_flow_controller(*part.link_budget)->max_bytes_per_period;
   report["matched_readers"] = s.events.matched_readers;
   if (!o.ready.empty()) write_file_atomically(o.ready, report.dump());
   if (o.hold_s > 0) report["stopped_by_signal"] = wait_for_stop_signal(seconds(o.hold_s));

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   pub->add_option("--hold-s", pk.hold_s);
   pub->add_option("--link-budget-bytes", pk.link_budget_bytes, "0 = no flow controller");
   pub->add_option("--link-budget-period-ms", pk.link_budget_period_ms);
+  pub->add_option("--link-mtu-bytes", pk.link_mtu_bytes, "0 = Fast DDS defaults");
 
   speleo::probe::ReceiveKeyframesOptions rk;
   CLI::App* sub = app.add_subcommand("receive-keyframes", "receive and validate keyframes");
@@ -65,6 +66,7 @@ int main(int argc, char** argv) {
     cmd->add_option("--rate-hz", b->rate_hz);
     cmd->add_option("--link-budget-bytes", b->link_budget_bytes);
     cmd->add_option("--link-budget-period-ms", b->link_budget_period_ms);
+    cmd->add_option("--link-mtu-bytes", b->link_mtu_bytes);
     cmd->add_option("--window-ms", b->window_ms);
     cmd->add_option("--work-dir", b->work_dir);
     cmd->add_option("--output", b->output, "results file (JSON)")->required();

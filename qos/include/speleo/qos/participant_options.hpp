@@ -52,6 +52,14 @@ struct TransportOptions {
 struct LinkBudget {
   std::uint32_t bytes_per_period = 3125;  ///< 3125 B per 100 ms = 0.25 Mbit/s
   std::uint64_t period_ms = 100;
+  /// The link's MTU (IP datagram size), or 0 for Fast DDS's defaults (64 KB datagrams, the controller set
+  /// to bytes_per_period as is). When set, the budget holds on the link itself (IP + UDP + RTPS bytes):
+  /// - UDP datagrams are capped at mtu_bytes - 28, so samples are fragmented into MTU-sized pieces that
+  ///   pack a period (Fast DDS 2.9 fragments a sample to the controller's whole per-period budget
+  ///   otherwise, and a period that ends a sample's short last fragment idles: a 4 KB keyframe under
+  ///   3125 B / 100 ms took two periods, 65 % of the budget);
+  /// - the controller gets bytes_per_period minus what it does not count (link_budget_reserve()).
+  std::uint32_t mtu_bytes = 0;
 
   /// @throws std::invalid_argument naming the first field out of range.
   void validate() const;
@@ -86,7 +94,15 @@ struct ParticipantOptions {
 /// participant and writer that uses it.
 inline constexpr const char* kLinkBudgetFlowController = "speleo_link_budget";
 
-/// @brief The flow controller enforcing @p budget (FIFO, named kLinkBudgetFlowController).
+/// @brief Bytes per period the Fast DDS 2.9 flow controller does not count but the link carries, with
+/// @p budget's MTU set (0 without): 28 B of UDP/IPv4 header per datagram it admits in a period; the
+/// headers of a period's last message (the controller admits a fragment when its *payload* fits what is
+/// left, then adds 84 B of RTPS, INFO_DST, INFO_TS and DATA_FRAG headers and a 32 B piggybacked
+/// heartbeat); and one separate 96 B heartbeat datagram, which the writer sends outside the controller.
+[[nodiscard]] std::uint32_t link_budget_reserve(const LinkBudget& budget);
+
+/// @brief The flow controller enforcing @p budget (FIFO, named kLinkBudgetFlowController):
+/// max_bytes_per_period = bytes_per_period - link_budget_reserve(budget).
 /// @throws std::invalid_argument when the budget is invalid.
 [[nodiscard]] std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_controller(
     const LinkBudget& budget);

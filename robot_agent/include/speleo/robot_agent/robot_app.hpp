@@ -7,11 +7,13 @@
 /// publish it, merge it into the robot's GMM map and update the robot-centred local occupancy grid by
 /// sampling support-size points and raytracing them to the sensor pose. Peers' keyframes (speleo/keyframes,
 /// reliable, transient-local, keep-all) are moved into this robot's frame with the relative initial
-/// transform T_ij = T_i^-1 T_j (eq. 1, sensor pose too), merged and raytraced the same way, on the main
-/// thread. Odometry goes out at 10 Hz on its own thread; status (speleo/robot_status) on change and at
-/// 1 Hz. When the input is exhausted the robot keeps serving and applying peers' keyframes; it is
-/// *settled* once every configured peer has announced that its input is done and all of that peer's
-/// published keyframes were applied here. Outputs go to the output folder (see write_outputs()).
+/// transform T_ij = T_i^-1 T_j (eq. 1, sensor pose too) and merged on the main thread; every grid update
+/// (recentring, raytracing own and peers' keyframes) runs in order on the GridWorker thread behind a
+/// bounded queue, so a keyframe's ~50-70 ms of raytracing does not hold up the next frame. Odometry goes out
+/// at 10 Hz on its own thread; status (speleo/robot_status) on change and at 1 Hz. When the input is
+/// exhausted the robot keeps serving and applying peers' keyframes; it is *settled* once every configured
+/// peer has announced that its input is done and all of that peer's published keyframes were applied here.
+/// Outputs go to the output folder (see write_outputs()).
 
 #include <atomic>
 #include <chrono>
@@ -33,8 +35,10 @@
 #include "speleo/qos/participant.hpp"
 #include "speleo/qos/topic_endpoints.hpp"
 #include "speleo/robot_agent/frame_source.hpp"
+#include "speleo/robot_agent/grid_worker.hpp"
 #include "speleo/robot_agent/keyframe_publisher.hpp"
 #include "speleo/robot_agent/keyframe_subscriber.hpp"
+#include "speleo/robot_agent/peer_monitor.hpp"
 #include "speleo/robot_agent/robot_options.hpp"
 #include "speleo/sensors/keyframe_selector.hpp"
 
@@ -84,10 +88,12 @@ class RobotApp {
   void drain_peer_keyframes();
   void on_peer_keyframe(const idl::ReceivedKeyframe& kf);
   void on_peer_status(const speleo::RobotStatus& status);
+  void on_peer_change(std::uint32_t peer, PeerChange change);
   void publish_status();
   void odometry_loop();
   [[nodiscard]] bool settled() const;
   [[nodiscard]] std::string stats_json() const;
+  [[nodiscard]] std::uint64_t deadline_misses() const;
   void set_phase(RobotPhase phase);
 
   RobotOptions options_;
@@ -99,11 +105,16 @@ class RobotApp {
   std::unique_ptr<occupancy::OccupancyGrid> own_grid_;  ///< only own keyframes (record_own_only)
   std::mt19937_64 rng_;
   gmm::GaussianMixture map_;  ///< every keyframe (own and peers'), in this robot's map frame
+  /// Raytraces keyframes into grid_ / own_grid_ off the frame loop (declared after them: stops first).
+  std::unique_ptr<GridWorker> grid_worker_;
 
   // Counters and timings (main thread, except where atomic).
   std::uint64_t frames_ = 0, frames_late_ = 0, frames_skipped_ = 0, keyframes_made_ = 0;
   std::uint64_t unknown_peer_keyframes_ = 0;
-  std::vector<double> fit_ms_, own_update_ms_, peer_update_ms_, peer_latency_ms_;
+  std::vector<double> fit_ms_, peer_latency_ms_;
+  /// Per processed frame: wall time and main-thread CPU time of process_frame, and how late it started
+  /// against the frame's due time (the input's pace).
+  std::vector<double> frame_wall_ms_, frame_cpu_ms_, frame_start_lag_ms_;
   std::chrono::steady_clock::time_point start_;
   double input_done_wall_s_ = 0.0, input_done_cpu_s_ = 0.0;
   std::atomic<RobotPhase> phase_{RobotPhase::kMapping};
@@ -123,7 +134,11 @@ class RobotApp {
   geometry::Pose body_pose_;
   Eigen::Vector3d velocity_ = Eigen::Vector3d::Zero();
   double last_frame_time_s_ = -1.0;
-  std::atomic<std::uint64_t> odometry_published_{0}, odometry_failures_{0}, odometry_received_{0};
+  std::atomic<std::uint64_t> odometry_published_{0}, odometry_failures_{0};
+  /// Own odometry deadlines missed while the odometry thread ran (those after it stopped are not a stall).
+  std::atomic<std::uint64_t> offered_misses_at_stop_{0};
+  std::atomic<bool> odometry_stopped_{false};
+  std::atomic<bool> peer_change_pending_{false};  ///< a peer was lost, left or came back: write stats.json
   std::atomic<std::uint64_t> status_published_{0};
 
   // DDS entities, in creation order (destroyed in reverse).
@@ -131,9 +146,8 @@ class RobotApp {
   std::unique_ptr<KeyframePublisher> keyframes_out_;
   std::unique_ptr<KeyframeSubscriber> keyframes_in_;
   std::unique_ptr<qos::TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>> odometry_out_;
-  std::unique_ptr<qos::TopicReader<speleo::Odometry, speleo::OdometryPubSubType>> odometry_in_;
   std::unique_ptr<qos::TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_out_;
-  std::unique_ptr<qos::TopicReader<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_in_;
+  std::unique_ptr<PeerMonitor> peer_monitor_;  ///< odometry and status readers, per-peer liveliness
   std::thread odometry_thread_;
 };
 
