@@ -53,7 +53,8 @@ TEST(QosProfiles, EveryTopicHasAWriterAndAReaderProfileWithTheDocumentedPolicies
   EXPECT_EQ(odo.reliability().kind, BEST_EFFORT_RELIABILITY_QOS);
   EXPECT_EQ(odo.history().kind, KEEP_LAST_HISTORY_QOS);
   EXPECT_EQ(odo.history().depth, 1);
-  EXPECT_EQ(odo.deadline().period, eprosima::fastrtps::Duration_t(0, 100000000));
+  // 150 ms: one 10 Hz period plus half a period of jitter (reason beside the profile in speleo_qos.xml).
+  EXPECT_EQ(odo.deadline().period, eprosima::fastrtps::Duration_t(0, 150000000));
 
   const DataWriterQos traj = writer_qos(*pub, idl::kTrajectories.writer_profile);
   EXPECT_EQ(traj.reliability().kind, RELIABLE_RELIABILITY_QOS);
