@@ -2,7 +2,7 @@
 /// @brief Real speleo-mothership processes fed over DDS by speleo-mothership-test-publisher: bad keyframes
 /// are rejected and counted while the service keeps running; a SIGKILL'd mothership rebuilds the same map
 /// from its journal (a torn tail appended by hand is dropped) and does not fuse the publisher's
-/// transient-local re-delivery twice. Domains 60-62.
+/// transient-local re-delivery twice. Domains 63-65 (60 and 61 are the mission tests').
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -72,7 +72,7 @@ std::uint64_t received(const nlohmann::json& s, int id) {
 
 TEST(MothershipProcessTest, BadKeyframesAreRejectedCountedAndNeverFused) {
   ScratchDir dir;
-  const int domain = 60;
+  const int domain = 63;
   write_config(dir / "m.yaml", domain, dir / "out");
   ChildProcess ms({mothership_bin().string(), "--config", (dir / "m.yaml").string()}, dir / "ms.log");
   ASSERT_TRUE(wait_for_file(dir / "out" / "summary.json", 20s)) << ms.output();
@@ -115,7 +115,7 @@ TEST(MothershipProcessTest, BadKeyframesAreRejectedCountedAndNeverFused) {
 
 TEST(MothershipProcessTest, SigkillThenRestartRebuildsTheSameMapWithoutDuplicates) {
   ScratchDir dir;
-  const int domain = 61;
+  const int domain = 64;
   write_config(dir / "m.yaml", domain, dir / "out");
   const std::vector<std::string> ms_args = {mothership_bin().string(), "--config", (dir / "m.yaml").string()};
   // The publishers stay alive across the mothership's death: their transient-local history is re-delivered.
@@ -167,7 +167,7 @@ TEST(MothershipProcessTest, SigkillThenRestartRebuildsTheSameMapWithoutDuplicate
 TEST(MothershipProcessTest, Sigusr1ExportsAtOnce) {
   ScratchDir dir;
   write_file(dir / "m.yaml", "mission: usr1\noutput_dir: " + (dir / "out").string() +
-                                 "\nrobots: []\nexports: {period_s: 3600}\ndds: {domain_id: 62}\n");
+                                 "\nrobots: []\nexports: {period_s: 3600}\ndds: {domain_id: 65}\n");
   ChildProcess ms({mothership_bin().string(), "--config", (dir / "m.yaml").string()}, dir / "ms.log");
   const nlohmann::json first = wait_summary(
       dir / "out" / "summary.json", [](const nlohmann::json&) { return true; }, 20s);
