@@ -11,6 +11,7 @@
 #include <cstring>
 #include <limits>
 
+#include "speleo/occupancy/detail/log_odds_update.hpp"
 #include "speleo/occupancy/occupancy_grid.hpp"
 
 namespace speleo::occupancy {
@@ -160,20 +161,8 @@ void OccupancyGrid::commit_batch(InsertStats& stats) {
     const bool hit = mark[idx] == kHit;
     mark[idx] = kNone;
     const float before = values[idx];
-    // octomap::OccupancyOcTreeBase::updateNode: early abort at the clamp, then add and clamp.
-    if (hit) {
-      ++stats.occupied_updates;
-      if (before >= clamp_max_) return;
-    } else {
-      ++stats.free_updates;
-      if (before <= clamp_min_) return;
-    }
-    float v = before + (hit ? hit_ : miss_);
-    if (v < clamp_min_) {
-      v = clamp_min_;
-    } else if (v > clamp_max_) {
-      v = clamp_max_;
-    }
+    ++(hit ? stats.occupied_updates : stats.free_updates);
+    const float v = detail::updated_log_odds(before, hit, hit_, miss_, clamp_min_, clamp_max_);
     if (v != before) {
       values[idx] = v;
       record(idx);

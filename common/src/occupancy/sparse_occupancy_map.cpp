@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "speleo/occupancy/detail/log_odds_update.hpp"
+
 namespace speleo::occupancy {
 namespace {
 
@@ -167,19 +169,8 @@ void SparseOccupancyMap::commit_batch(InsertStats& stats) {
     m = kNone;
     float& value = t.block->values[t.cell];
     const float before = value;
-    if (hit) {
-      ++stats.occupied_updates;
-      if (before >= clamp_max_) continue;
-    } else {
-      ++stats.free_updates;
-      if (before <= clamp_min_) continue;
-    }
-    float v = before + (hit ? hit_ : miss_);
-    if (v < clamp_min_) {
-      v = clamp_min_;
-    } else if (v > clamp_max_) {
-      v = clamp_max_;
-    }
+    ++(hit ? stats.occupied_updates : stats.free_updates);
+    const float v = detail::updated_log_odds(before, hit, hit_, miss_, clamp_min_, clamp_max_);
     if (v != before) {
       value = v;
       changes_.push_back({t.block->key(t.cell), v});
