@@ -120,6 +120,7 @@ void ParticipantOptions::validate() const {
     refuse("dds.lease_duration_s", "must be in 0.5..3600");
   if (!(lease_announcement_s > 0.0 && lease_announcement_s < lease_duration_s))
     refuse("dds.lease_announcement_s", "must be positive and below lease_duration_s");
+  security.validate();
 }
 
 std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_controller(
@@ -147,6 +148,7 @@ DomainParticipantQos make_participant_qos(const ParticipantOptions& options) {
   discovery.leaseDuration = to_duration(options.lease_duration_s);
   discovery.leaseDuration_announcementperiod = to_duration(options.lease_announcement_s);
   if (options.link_budget) qos.flow_controllers().push_back(make_flow_controller(*options.link_budget));
+  apply_security(options.security, qos);
   return qos;
 }
 

@@ -16,6 +16,8 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 
+#include "speleo/qos/security_options.hpp"
+
 namespace speleo::qos {
 
 /// How DDS traffic leaves the process.
@@ -80,6 +82,8 @@ struct ParticipantOptions {
   /// unmatched). Fast DDS's default is 20 s; a killed robot should be noticed in seconds.
   double lease_duration_s = 3.0;
   double lease_announcement_s = 0.5;
+  /// DDS Security (off by default): authentication, access control and encryption (security_options.hpp).
+  SecurityOptions security;
   /// Benchmarks and tests: when set, the UDP transport descriptor built from `transport` is passed through
   /// this and the result is used instead (e.g. a ChainingTransport that counts the datagrams on the wire).
   std::function<std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface>(
