@@ -1,0 +1,88 @@
+#include "speleo/planning/explorer.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace speleo::planning {
+
+void ExplorerOptions::validate() const {
+  planner.validate();
+  inter_robot.validate();
+}
+
+Explorer::Explorer(const FlatState& start, const ExplorerOptions& options)
+    : options_((options.validate(), options)), planner_(options.planner) {
+  if (!start.finite()) throw std::invalid_argument("planning: explorer start state must be finite");
+  state_ = start;
+  time_ = start.time;
+  next_replan_ = start.time;
+  primitive_ = planner_.library().stopping(start);
+  stopping_ = planner_.library().stopping(primitive_.end());
+}
+
+FlatState Explorer::committed_state(double t) const {
+  double dt = t - primitive_.start().time;
+  if (dt <= primitive_.duration()) return primitive_.state_at(std::max(0.0, dt));
+  dt -= primitive_.duration();
+  if (dt <= stopping_.duration()) return stopping_.state_at(dt);
+  FlatState hover = stopping_.end();
+  hover.velocity.setZero();
+  hover.yaw_rate = 0.0;
+  hover.time = t;
+  return hover;
+}
+
+const ExplorerCycle& Explorer::replan(const occupancy::OccupancyGrid& grid,
+                                      const std::vector<PeerTrajectory>& peers, std::uint64_t seed) {
+  FlatState current = state_;
+  current.time = time_;
+  InterRobotChecker checker(options_.inter_robot, options_.rank, current.position, peers);
+  FirstDepthFilter filter;
+  if (checker.active_peers() > 0) {
+    filter = [&checker](const MotionPrimitive& p, const MotionPrimitive& s) {
+      return checker.candidate_free(p, s);
+    };
+  }
+  cycle_ = ExplorerCycle{};
+  cycle_.time = time_;
+  cycle_.plan = planner_.plan(grid, current, options_.planner.budget, seed, filter);
+  cycle_.inter_robot = checker.stats();
+  ++stats_.cycles;
+  stats_.inter_robot_rejected += cycle_.inter_robot.conflicts;
+  if (cycle_.plan.safe && !cycle_.plan.primitives.empty()) {
+    primitive_ = cycle_.plan.primitives.front();
+    stopping_ = cycle_.plan.stopping;
+    cycle_.adopted = true;
+    ++stats_.adopted;
+  } else {
+    ++stats_.fallbacks;
+  }
+  // Next cycle one period after this one (not after now + period: a late call does not drift the rate).
+  while (next_replan_ <= time_ + 1e-9) next_replan_ += options_.planner.replan_period;
+  return cycle_;
+}
+
+const FlatState& Explorer::advance(double dt) {
+  if (!(dt >= 0.0) || !std::isfinite(dt)) throw std::invalid_argument("planning: explorer dt must be >= 0");
+  time_ += dt;
+  const FlatState next = committed_state(time_);
+  stats_.distance_m += (next.position - state_.position).norm();
+  state_ = next;
+  state_.time = time_;
+  return state_;
+}
+
+std::vector<TimedPosition> Explorer::shared_trajectory() const {
+  std::vector<TimedPosition> out;
+  out.push_back({time_, state_.position});
+  for (const FlatState& s : primitive_.samples()) {
+    if (s.time > time_ + 1e-9) out.push_back({s.time, s.position});
+  }
+  for (std::size_t i = 1; i < stopping_.samples().size(); ++i) {
+    const FlatState& s = stopping_.samples()[i];
+    if (s.time > time_ + 1e-9) out.push_back({s.time, s.position});
+  }
+  return out;
+}
+
+}  // namespace speleo::planning

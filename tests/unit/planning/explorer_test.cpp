@@ -1,0 +1,135 @@
+#include "speleo/planning/explorer.hpp"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "planning_test_grids.hpp"
+
+namespace speleo::planning {
+namespace {
+
+/// A closed room |x|, |y| < 3.5, |z| < 1.2 m, known free inside, unknown beyond x > 1.5.
+occupancy::OccupancyGrid room() {
+  occupancy::OccupancyGrid grid = test::make_grid({80, 80, 30}, 0.1);
+  const float free = grid.clamp_min_log_odds(), wall = grid.clamp_max_log_odds();
+  test::fill(grid, wall, [](const Eigen::Vector3d&) { return true; });
+  test::fill(grid, free, [](const Eigen::Vector3d& c) {
+    return std::abs(c.x()) < 3.5 && std::abs(c.y()) < 3.5 && std::abs(c.z()) < 1.2;
+  });
+  test::fill(grid, 0.0f, [](const Eigen::Vector3d& c) { return c.x() > 1.5; });
+  return grid;
+}
+
+ExplorerOptions small_budget() {
+  ExplorerOptions o;
+  o.planner.budget = 40;
+  return o;
+}
+
+TEST(Explorer, FollowsEachAdoptedPlanAndReplansAtOneHertz) {
+  const occupancy::OccupancyGrid grid = room();
+  FlatState start;
+  start.yaw = M_PI / 2;
+  start.time = 10.0;  // the team clock need not start at 0
+  Explorer explorer(start, small_budget());
+  const double dt = 0.1;
+  for (int step = 0; step < 60; ++step) {
+    if (explorer.replan_due()) {
+      const ExplorerCycle& cycle = explorer.replan(grid, {}, 7 + step);
+      ASSERT_TRUE(cycle.adopted) << "t " << explorer.time();
+      // Oracle: the plan's own first primitive, 0.5 s on, is where the explorer will be.
+      const FlatState expected = cycle.plan.primitives.front().state_at(0.5);
+      const FlatState before = explorer.state();
+      for (int k = 0; k < 5; ++k) {
+        const FlatState& s = explorer.advance(dt);
+        ASSERT_LE((s.position - before.position).norm(), 2.0 * 0.1 * (k + 1) + 1e-9);
+        ASSERT_TRUE(test::brute_free(grid, s.position, explorer.options().planner.collision));
+      }
+      step += 4;
+      EXPECT_NEAR((explorer.state().position - expected.position).norm(), 0.0, 1e-9);
+      EXPECT_NEAR(explorer.state().yaw, expected.yaw, 1e-9);
+      continue;
+    }
+    const FlatState& s = explorer.advance(dt);
+    ASSERT_TRUE(test::brute_free(grid, s.position, explorer.options().planner.collision));
+  }
+  EXPECT_NEAR(explorer.time(), 16.0, 1e-9);
+  EXPECT_EQ(explorer.stats().cycles, 6u);  // t = 10, 11, ..., 15
+  EXPECT_EQ(explorer.stats().fallbacks, 0u);
+  EXPECT_GT(explorer.stats().distance_m, 0.5);
+}
+
+TEST(Explorer, BoxedInFallsBackAndHovers) {
+  occupancy::OccupancyGrid grid = test::make_grid({40, 40, 20}, 0.1);
+  test::fill(grid, grid.clamp_max_log_odds(), [](const Eigen::Vector3d& c) { return c.norm() > 0.35; });
+  test::fill(grid, grid.clamp_min_log_odds(), [](const Eigen::Vector3d& c) { return c.norm() <= 0.35; });
+  // The robot's 0.5 m sphere already touches the walls: every primitive (turning in place too) collides.
+  Explorer explorer(FlatState{}, small_budget());
+  for (int i = 0; i < 30; ++i) {
+    if (explorer.replan_due()) {
+      EXPECT_FALSE(explorer.replan(grid, {}, i).adopted);
+    }
+    (void)explorer.advance(0.1);
+  }
+  EXPECT_EQ(explorer.stats().fallbacks, 3u);
+  EXPECT_EQ(explorer.stats().adopted, 0u);
+  EXPECT_NEAR(explorer.state().position.norm(), 0.0, 1e-12);
+  EXPECT_EQ(explorer.shared_trajectory().size(), 1u);  // hovering: one point, held forever
+}
+
+TEST(Explorer, SharedTrajectoryStartsNowAndMatchesTheMotionFollowed) {
+  const occupancy::OccupancyGrid grid = room();
+  FlatState start;
+  start.yaw = 0.0;
+  Explorer explorer(start, small_budget());
+  ASSERT_TRUE(explorer.replan(grid, {}, 3).adopted);
+  (void)explorer.advance(0.35);
+  const std::vector<TimedPosition> shared = explorer.shared_trajectory();
+  ASSERT_GE(shared.size(), 2u);
+  EXPECT_DOUBLE_EQ(shared.front().time, explorer.time());
+  for (std::size_t i = 1; i < shared.size(); ++i) ASSERT_GT(shared[i].time, shared[i - 1].time);
+  // Advancing along the shared samples reproduces them (the explorer follows what it shares).
+  for (std::size_t i = 1; i < shared.size(); ++i) {
+    (void)explorer.advance(shared[i].time - explorer.time());
+    ASSERT_NEAR((explorer.state().position - shared[i].position).norm(), 0.0, 1e-9) << i;
+  }
+}
+
+TEST(Explorer, LowerRankedRobotKeepsClearOfAParkedHigherRankedPeer) {
+  const occupancy::OccupancyGrid grid = room();
+  ExplorerOptions o = small_budget();
+  o.rank = {0, 2};
+  FlatState start;
+  start.yaw = 0.0;
+  Explorer explorer(start, o);
+  PeerTrajectory peer;
+  peer.rank = {0, 1};
+  peer.latest_position = Eigen::Vector3d(1.6, 0.0, 0.0);
+  peer.trajectory = {{0.0, *peer.latest_position}};
+  std::size_t conflicts = 0;
+  for (int step = 0; step < 80; ++step) {
+    if (explorer.replan_due()) conflicts += explorer.replan(grid, {peer}, 11 + step).inter_robot.conflicts;
+    const FlatState& s = explorer.advance(0.1);
+    const Eigen::Vector3d d = s.position - *peer.latest_position;
+    const bool apart =
+        d.head<2>().norm() >= 2 * o.inter_robot.robot_radius || std::abs(d.z()) >= o.inter_robot.robot_height;
+    ASSERT_TRUE(apart) << "t " << explorer.time() << " at " << s.position.transpose();
+  }
+  EXPECT_GT(conflicts, 0u);  // the peer sat where the unknown side drew it
+  EXPECT_EQ(explorer.stats().inter_robot_rejected, conflicts);
+}
+
+TEST(Explorer, RejectsBadInput) {
+  FlatState bad;
+  bad.position.x() = std::nan("");
+  EXPECT_THROW(Explorer(bad, {}), std::invalid_argument);
+  ExplorerOptions o;
+  o.inter_robot.robot_radius = -1.0;
+  EXPECT_THROW(Explorer(FlatState{}, o), std::invalid_argument);
+  Explorer ok(FlatState{}, {});
+  EXPECT_THROW((void)ok.advance(-0.1), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace speleo::planning
