@@ -64,7 +64,10 @@ void read_products(const Fields& f, ProductOptions& p) {
 }
 
 void read_dds(const Fields& f, DdsSettings& d) {
-  f.only({"domain_id", "transport"});
+  std::set<std::string> keys = io::yaml::dds_network_keys();
+  keys.insert({"domain_id", "transport"});
+  f.only(keys);
+  d.network = io::yaml::read_dds_network(f);
   d.domain_id = static_cast<std::uint32_t>(f.integer("domain_id", d.domain_id, 0, 232));
   d.transport = f.text("transport", d.transport);
   if (d.transport != "udp" && d.transport != "shm")

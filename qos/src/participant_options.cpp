@@ -8,6 +8,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <fastdds/rtps/attributes/ServerAttributes.h>
 #include <fastdds/rtps/common/Locator.h>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
@@ -52,11 +53,27 @@ void add_udp_transport(const ParticipantOptions& options, DomainParticipantQos& 
   } else {
     qos.transport().user_transports.push_back(udp);
   }
+  if (options.discovery_server) return;  // a discovery client finds its peers through the server
   for (const std::string& peer : t.initial_peers) {
     eprosima::fastrtps::rtps::Locator_t locator;  // port 0: Fast DDS tries the domain's well-known ports
     eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, peer);
     qos.wire_protocol().builtin.initialPeersList.push_back(locator);
   }
+}
+
+void make_discovery_client(const DiscoveryServerOptions& server, DomainParticipantQos& qos) {
+  using eprosima::fastrtps::rtps::DiscoveryProtocol_t;
+  eprosima::fastdds::rtps::RemoteServerAttributes remote;
+  if (!eprosima::fastdds::rtps::get_server_client_default_guidPrefix(static_cast<int>(server.server_id),
+                                                                     remote.guidPrefix))
+    refuse("dds.discovery.server_id", "no default GUID prefix for " + std::to_string(server.server_id));
+  eprosima::fastrtps::rtps::Locator_t locator;
+  eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, server.address);
+  locator.port = server.port;
+  remote.metatrafficUnicastLocatorList.push_back(locator);
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.discoveryProtocol = DiscoveryProtocol_t::CLIENT;
+  discovery.m_DiscoveryServers.push_back(remote);
 }
 
 void add_shm_transport(const TransportOptions& t, DomainParticipantQos& qos) {
@@ -93,6 +110,39 @@ void TransportOptions::validate() const {
   if (shm_segment_bytes < 512u * 1024u) refuse("transport.shm_segment_bytes", "must be at least 524288");
 }
 
+void DiscoveryServerOptions::validate() const {
+  if (!is_ipv4(address)) refuse("dds.discovery.server", "'" + address + "' is not an IPv4 address");
+  if (port == 0) refuse("dds.discovery.server", "port must be in 1..65535");
+  if (server_id > 255) refuse("dds.discovery.server_id", "must be in 0..255");
+}
+
+DiscoveryServerOptions parse_discovery_server(std::string_view text, std::uint32_t server_id) {
+  DiscoveryServerOptions server;
+  server.server_id = server_id;
+  const std::string s(text);
+  const std::size_t colon = s.rfind(':');
+  server.address = s.substr(0, colon);
+  if (colon != std::string::npos) {
+    const std::string port = s.substr(colon + 1);
+    std::size_t used = 0;
+    unsigned long value = 0;
+    try {
+      value = std::stoul(port, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (port.empty() || used != port.size() || value < 1 || value > 65535)
+      refuse("dds.discovery.server", "'" + s + "': the port must be a number in 1..65535");
+    server.port = static_cast<std::uint16_t>(value);
+  }
+  server.validate();
+  return server;
+}
+
+std::string to_string(const DiscoveryServerOptions& server) {
+  return server.address + ":" + std::to_string(server.port);
+}
+
 void LinkBudget::validate() const {
   if (bytes_per_period < 512) refuse("link_budget.bytes_per_period", "must be at least 512 bytes");
   if (bytes_per_period > static_cast<std::uint32_t>(INT32_MAX))
@@ -116,6 +166,11 @@ void ParticipantOptions::validate() const {
   if (name.empty()) refuse("dds.name", "must not be empty");
   transport.validate();
   if (link_budget) link_budget->validate();
+  if (discovery_server) {
+    discovery_server->validate();
+    if (transport.kind != TransportKind::kUdp)
+      refuse("dds.discovery", "a discovery server needs transport udp");
+  }
   if (!(lease_duration_s >= 0.5 && lease_duration_s <= 3600.0))
     refuse("dds.lease_duration_s", "must be in 0.5..3600");
   if (!(lease_announcement_s > 0.0 && lease_announcement_s < lease_duration_s))
@@ -147,6 +202,7 @@ DomainParticipantQos make_participant_qos(const ParticipantOptions& options) {
   auto& discovery = qos.wire_protocol().builtin.discovery_config;
   discovery.leaseDuration = to_duration(options.lease_duration_s);
   discovery.leaseDuration_announcementperiod = to_duration(options.lease_announcement_s);
+  if (options.discovery_server) make_discovery_client(*options.discovery_server, qos);
   if (options.link_budget) qos.flow_controllers().push_back(make_flow_controller(*options.link_budget));
   apply_security(options.security, qos);
   return qos;

@@ -6,6 +6,8 @@
 ///                                   [--end-s S]
 ///   speleo-relay earth MISSION.yaml --output DIR [same DDS options]        (= run --earth)
 ///   speleo-relay offer MISSION.yaml [same DDS options]   (publishes relay.load as MapProducts, on time)
+///   DDS options on a multi-host mission: [--interface IP]... [--peer IP]... [--discovery-server ADDR:PORT
+///   [--discovery-server-id N]] (without them: loopback, as qos::TransportOptions' defaults)
 ///
 /// FILE.csv (sizes only): `offered_s,class,robot_id,bytes[,deadline_s]` per line, '#' comments.
 
@@ -101,7 +103,9 @@ int main(int argc, char** argv) {
   std::string mission, output, products, transport = "udp";
   double end_s = 0.0;
   std::uint64_t epoch_ns = 0;
-  std::uint32_t domain = 0;
+  std::uint32_t domain = 0, server_id = 0;
+  std::vector<std::string> interfaces, peers;
+  std::string discovery_server;
   bool earth = false;
   auto* des = app.add_subcommand("des", "discrete-event run (fast clock)");
   auto* run = app.add_subcommand("run", "real-time relay over DDS");
@@ -121,6 +125,10 @@ int main(int argc, char** argv) {
     c->add_option("--epoch-ns", epoch_ns, "system-clock ns of mission second 0 (default: now)");
     c->add_option("--domain", domain, "DDS domain id");
     c->add_option("--transport", transport, "udp | shm");
+    c->add_option("--interface", interfaces, "IPv4 address this process may use (repeat; default 127.0.0.1)");
+    c->add_option("--peer", peers, "initial peer for simple discovery (repeat; default 127.0.0.1)");
+    c->add_option("--discovery-server", discovery_server, "ADDR:PORT: be a client of this discovery server");
+    c->add_option("--discovery-server-id", server_id, "the server's id (fast-discovery-server -i)");
   }
   CLI11_PARSE(app, argc, argv);
   try {
@@ -132,6 +140,11 @@ int main(int argc, char** argv) {
     o.output = output;
     o.dds.domain_id = domain;
     o.dds.transport.kind = speleo::qos::parse_transport_kind(transport);
+    if (!interfaces.empty()) o.dds.transport.interface_whitelist = interfaces;
+    if (!peers.empty()) o.dds.transport.initial_peers = peers;
+    if (!discovery_server.empty())
+      o.dds.discovery_server = speleo::qos::parse_discovery_server(discovery_server, server_id);
+    o.dds.validate();
     o.clock.scale = config.time_scale;
     o.clock.epoch_ns =
         epoch_ns != 0 ? epoch_ns

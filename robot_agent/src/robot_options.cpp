@@ -6,6 +6,7 @@
 #include <set>
 #include <stdexcept>
 
+#include "speleo/io/dds_network_fields.hpp"
 #include "speleo/io/yaml_fields.hpp"
 #include "speleo/sim/procedural_cave.hpp"
 
@@ -90,7 +91,14 @@ using io::yaml::Fields;
 }
 
 void read_dds(const Fields& f, RobotOptions& o) {
-  f.only({"domain_id", "transport", "link_budget"});
+  std::set<std::string> keys = io::yaml::dds_network_keys();
+  keys.insert({"domain_id", "transport", "link_budget"});
+  f.only(keys);
+  const io::yaml::DdsNetworkFields net = io::yaml::read_dds_network(f);
+  if (net.interfaces) o.dds.transport.interface_whitelist = *net.interfaces;
+  if (net.initial_peers) o.dds.transport.initial_peers = *net.initial_peers;
+  if (net.discovery_server)
+    o.dds.discovery_server = qos::parse_discovery_server(*net.discovery_server, net.discovery_server_id);
   o.dds.domain_id = static_cast<std::uint32_t>(f.integer("domain_id", o.dds.domain_id, 0, 232));
   const std::string transport = f.text("transport", "udp");
   try {

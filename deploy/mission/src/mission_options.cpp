@@ -3,6 +3,7 @@
 
 #include "speleo/mission/mission_options.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <set>
 
@@ -61,6 +62,35 @@ void read_input(const Fields& in, const MissionOptions& m, const std::string& wo
   }
 }
 
+void read_hosts(const Fields& top, MissionOptions& m) {
+  if (!top.has("hosts")) return;
+  const Fields hosts = top.child("hosts");
+  std::set<std::string> roles = {"mothership", "relay", "earth", "discovery"};
+  for (const MissionRobot& r : m.robots) roles.insert("robot" + std::to_string(r.id));
+  hosts.only(roles);
+  for (const std::string& role : roles) {
+    if (!hosts.has(role)) continue;
+    const Fields h = hosts.child(role);
+    h.only({"address", "netns"});
+    MissionHost host;
+    host.address = h.text("address", "", true);
+    if (!io::yaml::is_ipv4_address(host.address))
+      h.fail("address", "'" + host.address + "' is not an IPv4 address");
+    host.netns = h.text("netns", "");
+    for (char c : host.netns) {
+      if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.'))
+        h.fail("netns", "'" + host.netns + "': letters, digits, '-', '_' and '.' only");
+    }
+    m.hosts[role] = host;
+  }
+  if (m.hosts.count("discovery")) {
+    const std::string& server = m.network.discovery_server.value_or("");
+    if (server.empty()) hosts.fail("discovery", "needs dds.discovery.server");
+    if (server.substr(0, server.rfind(':')) != m.hosts["discovery"].address)
+      hosts.child("discovery").fail("address", "must be dds.discovery.server's address (" + server + ")");
+  }
+}
+
 }  // namespace
 
 MissionOptions load_mission(const std::filesystem::path& path) {
@@ -68,7 +98,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"mission", "duration_s", "stop_when_settled", "stop_timeout_s", "world", "skip_missing", "dds",
-            "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership", "relay"});
+            "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership", "relay", "hosts"});
   MissionOptions m;
   m.file = path;
   m.relay = top.has("relay");
@@ -80,7 +110,10 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const bool skip_missing = top.boolean("skip_missing", false);
 
   const Fields dds = top.child("dds", true);
-  dds.only({"domain_id", "transport"});
+  std::set<std::string> dds_keys = io::yaml::dds_network_keys();
+  dds_keys.insert({"domain_id", "transport"});
+  dds.only(dds_keys);
+  m.network = io::yaml::read_dds_network(dds);
   m.domain_id = static_cast<std::uint32_t>(dds.integer("domain_id", 0, 0, 232, true));
   m.transport = dds.text("transport", m.transport);
   if (m.transport != "udp" && m.transport != "shm")
@@ -161,6 +194,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
     read_input(f.child("input", true), m, world, skip_missing, r);
     m.robots.push_back(std::move(r));
   }
+  read_hosts(top, m);
   return m;
 }
 
@@ -222,6 +256,7 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   root["grid"]["record_own_only"] = m.record_own_only;
   root["dds"]["domain_id"] = m.domain_id;
   root["dds"]["transport"] = m.transport;
+  io::yaml::write_dds_network(network_of(m, "robot" + std::to_string(r.id)), root["dds"]);
   if (r.link_budget) {
     root["dds"]["link_budget"]["bytes_per_period"] = r.link_budget->bytes_per_period;
     root["dds"]["link_budget"]["period_ms"] = r.link_budget->period_ms;
@@ -264,11 +299,35 @@ std::string mothership_config_yaml(const MissionOptions& m, const std::filesyste
   root["products"]["summary_deadline_s"] = mo.summary_deadline_s;
   root["dds"]["domain_id"] = m.domain_id;
   root["dds"]["transport"] = m.transport;
+  io::yaml::write_dds_network(network_of(m, "mothership"), root["dds"]);
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::Comment("Written by speleo-mission from " + m.file.string() + " (the mothership)")
       << YAML::Newline << root;
   return std::string(out.c_str()) + "\n";
+}
+
+io::yaml::DdsNetworkFields network_of(const MissionOptions& m, const std::string& role) {
+  io::yaml::DdsNetworkFields net = m.network;
+  const auto it = m.hosts.find(role);
+  if (it != m.hosts.end()) net.interfaces = std::vector<std::string>{it->second.address};
+  return net;
+}
+
+std::vector<std::string> relay_network_args(const MissionOptions& m, const std::string& role) {
+  const io::yaml::DdsNetworkFields net = network_of(m, role);
+  std::vector<std::string> args;
+  for (const std::string& a : net.interfaces.value_or(std::vector<std::string>{})) {
+    args.insert(args.end(), {"--interface", a});
+  }
+  for (const std::string& a : net.initial_peers.value_or(std::vector<std::string>{})) {
+    args.insert(args.end(), {"--peer", a});
+  }
+  if (net.discovery_server) {
+    args.insert(args.end(), {"--discovery-server", *net.discovery_server, "--discovery-server-id",
+                             std::to_string(net.discovery_server_id)});
+  }
+  return args;
 }
 
 }  // namespace speleo::mission

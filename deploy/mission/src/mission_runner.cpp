@@ -75,6 +75,37 @@ struct Child {
   return c;
 }
 
+/// @p argv run in the network namespace of @p role's host when the mission names one (`ip netns exec`
+/// execs the command itself, so the pid and its signals are the process's).
+[[nodiscard]] std::vector<std::string> in_host(const MissionOptions& m, const std::string& role,
+                                               std::vector<std::string> argv) {
+  const auto it = m.hosts.find(role);
+  if (it == m.hosts.end() || it->second.netns.empty()) return argv;
+  std::string ip;
+  for (const char* p : {"/usr/sbin/ip", "/sbin/ip", "/usr/bin/ip", "/bin/ip"}) {
+    if (access(p, X_OK) == 0) {
+      ip = p;
+      break;
+    }
+  }
+  if (ip.empty()) throw std::runtime_error("hosts." + role + ".netns: no ip command (iproute2) found");
+  argv.insert(argv.begin(), {ip, "netns", "exec", it->second.netns});
+  return argv;
+}
+
+/// fast-discovery-server (Fast DDS's discovery server, run directly: killing the `fastdds discovery` wrapper
+/// leaves its child running) on dds.discovery.server, in the `discovery` host's namespace.
+[[nodiscard]] std::vector<std::string> discovery_server_argv(const MissionOptions& m) {
+  const std::string& server = *m.network.discovery_server;
+  const std::size_t colon = server.rfind(':');
+  std::string exe = "/usr/bin/fast-discovery-server";
+  if (access(exe.c_str(), X_OK) != 0)
+    throw std::runtime_error("hosts.discovery: " + exe + " not found (Debian package fastdds-tools)");
+  return in_host(m, "discovery",
+                 {exe, "-i", std::to_string(m.network.discovery_server_id), "-l", server.substr(0, colon),
+                  "-p", server.substr(colon + 1)});
+}
+
 [[nodiscard]] bool robot_settled(const std::filesystem::path& dir) {
   const nlohmann::json j = nlohmann::json::parse(read_text(dir / "status.json"), nullptr, false);
   return j.is_object() && j.value("state", "") == "settled";
@@ -117,14 +148,23 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   }
 
   MissionOutcome outcome;
+  // The discovery server of a multi-host mission: started first, stopped last.
+  Child discovery;
+  if (mission.hosts.count("discovery")) {
+    discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log");
+    std::cout << "  discovery server started (pid " << discovery.pid << ") on "
+              << *mission.network.discovery_server << std::endl;
+  }
   // The mothership (issue 5): started before the robots, stopped after them (SIGTERM: a final export).
   Child mothership;
   if (mission.mothership.enabled) {
     const std::filesystem::path dir = run.output_dir / "mothership";
     std::filesystem::create_directories(dir);
     write_text(dir / "mothership.yaml", mothership_config_yaml(mission, std::filesystem::absolute(dir)));
-    mothership = start({run.mothership_executable.string(), "--config", (dir / "mothership.yaml").string()},
-                       dir / "mothership.log");
+    mothership =
+        start(in_host(mission, "mothership",
+                      {run.mothership_executable.string(), "--config", (dir / "mothership.yaml").string()}),
+              dir / "mothership.log");
     std::cout << "  mothership started (pid " << mothership.pid << "), exports in " << dir.string()
               << std::endl;
   }
@@ -136,11 +176,13 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
                            .count();
     for (const std::string role : {"earth", "run"}) {
       const std::string name = role == "run" ? "relay" : "earth";
-      services.emplace_back(name,
-                            start({run.relay_executable.string(), role, mission.file.string(), "--output",
-                                   run.output_dir.string(), "--epoch-ns", std::to_string(epoch), "--domain",
-                                   std::to_string(mission.domain_id), "--transport", mission.transport},
-                                  run.output_dir / (name + ".log")));
+      std::vector<std::string> argv = {
+          run.relay_executable.string(),     role,          mission.file.string(), "--output",
+          run.output_dir.string(),           "--epoch-ns",  std::to_string(epoch), "--domain",
+          std::to_string(mission.domain_id), "--transport", mission.transport};
+      const std::vector<std::string> net = relay_network_args(mission, name);
+      argv.insert(argv.end(), net.begin(), net.end());
+      services.emplace_back(name, start(in_host(mission, name, argv), run.output_dir / (name + ".log")));
       std::cout << "  " << name << " started (pid " << services.back().second.pid << ")" << std::endl;
     }
   }
@@ -154,8 +196,9 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   while (true) {
     for (std::size_t i = 0; i < children.size(); ++i) {
       if (!started[i] && elapsed() >= mission.robots[i].start_delay_s) {
-        children[i] = start({run.robot_executable.string(), "--config", (dirs[i] / "robot.yaml").string(),
-                             "--output", dirs[i].string()},
+        children[i] = start(in_host(mission, "robot" + std::to_string(mission.robots[i].id),
+                                    {run.robot_executable.string(), "--config",
+                                     (dirs[i] / "robot.yaml").string(), "--output", dirs[i].string()}),
                             dirs[i] / "robot.log");
         started[i] = true;
         std::cout << "  robot " << mission.robots[i].id << " started (pid " << children[i].pid << ") at "
@@ -253,6 +296,21 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     if (*mothership.exit_code != 0)
       std::cout << "  mothership exited " << *mothership.exit_code << " (see mothership/mothership.log)"
                 << std::endl;
+  }
+  if (discovery.pid > 0) {
+    discovery.poll();
+    if (!discovery.exit_code) kill(discovery.pid, SIGTERM);
+    const auto deadline = Clock::now() + std::chrono::seconds(5);
+    while (!discovery.exit_code && Clock::now() < deadline) {
+      discovery.poll();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (!discovery.exit_code) {
+      kill(discovery.pid, SIGKILL);
+      int status = 0;
+      waitpid(discovery.pid, &status, 0);
+      discovery.exit_code = 128 + SIGKILL;
+    }
   }
   outcome.wall_s = elapsed();
 

@@ -38,6 +38,11 @@ namespace {
   p.domain_id = o.dds.domain_id;
   p.name = "speleo-mothership-" + std::to_string(o.mothership_id);
   p.transport.kind = qos::parse_transport_kind(o.dds.transport);
+  const io::yaml::DdsNetworkFields& net = o.dds.network;
+  if (net.interfaces) p.transport.interface_whitelist = *net.interfaces;
+  if (net.initial_peers) p.transport.initial_peers = *net.initial_peers;
+  if (net.discovery_server)
+    p.discovery_server = qos::parse_discovery_server(*net.discovery_server, net.discovery_server_id);
   return p;
 }
 

@@ -17,7 +17,7 @@
 /// journal: {fsync: true}
 /// products: {enabled: true, keyframe_priority: 1, keyframe_deadline_s: 600,
 ///            summary_period_s: 60, summary_priority: 2, summary_deadline_s: 3600}
-/// dds: {domain_id: 0, transport: udp}
+/// dds: {domain_id: 0, transport: udp}     # + interfaces, initial_peers, discovery: {server: "ADDR:PORT"}
 /// ```
 
 #include <cstdint>
@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "speleo/geometry/pose.hpp"
+#include "speleo/io/dds_network_fields.hpp"
 
 namespace speleo::mothership {
 
@@ -80,7 +81,8 @@ struct ProductOptions {
 
 struct DdsSettings {
   std::uint32_t domain_id = 0;
-  std::string transport = "udp";  ///< udp | shm
+  std::string transport = "udp";       ///< udp | shm
+  io::yaml::DdsNetworkFields network;  ///< interfaces, initial peers, discovery server (unset: loopback)
 };
 
 /// @brief Everything speleo-mothership needs.

@@ -70,6 +70,26 @@ struct LinkBudget {
   }
 };
 
+/// @brief A Fast DDS discovery server (multi-host missions, deploy/discovery/README.md): with it set, the
+/// participant is a discovery CLIENT of that server instead of using simple (multicast / initial-peer)
+/// discovery. The server is `fast-discovery-server -i server_id -l address -p port`; its GUID prefix follows
+/// from server_id (44.53.<id>.5f.45.50.52.4f.53.49.4d.41, Fast DDS's default schema).
+struct DiscoveryServerOptions {
+  std::string address;  ///< IPv4 address the server listens on
+  std::uint16_t port = 11811;
+  std::uint32_t server_id = 0;  ///< 0..255
+
+  /// @throws std::invalid_argument naming the first field out of range.
+  void validate() const;
+};
+
+/// @brief "ADDR:PORT" or "ADDR" (port 11811) into a server with @p server_id.
+/// @throws std::invalid_argument naming dds.discovery.server when the text is not an IPv4 address and port.
+[[nodiscard]] DiscoveryServerOptions parse_discovery_server(std::string_view text,
+                                                            std::uint32_t server_id = 0);
+/// "ADDR:PORT".
+[[nodiscard]] std::string to_string(const DiscoveryServerOptions& server);
+
 /// @brief Everything a participant needs.
 struct ParticipantOptions {
   std::uint32_t domain_id = 0;  ///< 0..232 (UDP ports 7400 + 250 * domain must fit)
@@ -78,6 +98,8 @@ struct ParticipantOptions {
   /// When set, the participant owns a flow controller (kLinkBudgetFlowController) that writers join with
   /// use_link_budget().
   std::optional<LinkBudget> link_budget;
+  /// When set (UDP only), discovery goes through this server; transport.initial_peers is then not used.
+  std::optional<DiscoveryServerOptions> discovery_server;
   /// A participant that stops announcing itself for this long is dropped by its peers (and its writers
   /// unmatched). Fast DDS's default is 20 s; a killed robot should be noticed in seconds.
   double lease_duration_s = 3.0;

@@ -28,6 +28,7 @@
 /// keyframes: {lambda: 0.6}
 /// grid: {size_m: [40, 40, 12], resolution: 0.2, record_own_only: false, max_range: 10.0}
 /// dds: {domain_id: 0, transport: udp, link_budget: {bytes_per_period: 3125, period_ms: 100}}
+/// #   + interfaces, initial_peers, discovery: {server: "ADDR:PORT"} (speleo/io/dds_network_fields.hpp)
 /// odometry: {rate_hz: 10}
 /// ```
 

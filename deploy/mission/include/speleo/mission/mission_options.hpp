@@ -12,6 +12,10 @@
 /// world: procedural:seed=7     # default world of flight inputs (relative paths: from this file's folder)
 /// skip_missing: false          # SDF worlds: load the rest when a model is missing
 /// dds: {domain_id: 40, transport: udp}          # udp (loopback) or shm
+/// #   multi-host: + interfaces, initial_peers, discovery: {server: "ADDR:PORT", server_id: 0}
+/// hosts:                       # optional: where each process runs (deploy/netns, README "Multi-host run")
+///   robot1: {address: 10.77.0.11, netns: speleo-robot1}   # robot<ID>, mothership, relay, earth, discovery
+
 /// link_budget: {bytes_per_period: 3125, period_ms: 100}   # each robot's map traffic; omit for none
 /// gmm: {components: 100, max_iterations: 30}    # K
 /// keyframes: {lambda: 0.6}
@@ -29,11 +33,21 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "speleo/io/dds_network_fields.hpp"
+
 namespace speleo::mission {
+
+/// @brief Where one process of the mission runs: its host's IPv4 address (its participants use only that
+/// interface) and, for a test on one machine, the network namespace speleo-mission starts it in.
+struct MissionHost {
+  std::string address;
+  std::string netns;  ///< empty: the launcher's own namespace
+};
 
 /// @brief Map-traffic budget of one robot (Fast DDS flow controller): bytes per period.
 struct LinkBudgetOptions {
@@ -90,6 +104,10 @@ struct MissionOptions {
   double stop_timeout_s = 10.0;
   std::uint32_t domain_id = 0;
   std::string transport = "udp";
+  io::yaml::DdsNetworkFields network;  ///< dds: interfaces, initial_peers, discovery (defaults: loopback)
+  /// hosts: by role ("robot1", "mothership", "relay", "earth", "discovery"). With a `discovery` host and
+  /// dds.discovery set, speleo-mission starts fast-discovery-server there.
+  std::map<std::string, MissionHost> hosts;
   int components = 100;
   int max_iterations = 30;
   double lambda = 0.6;
@@ -116,6 +134,16 @@ struct MissionOptions {
 /// @brief The robot config YAML (robot_agent's format) for robot @p index of @p mission: its own start
 /// transform, every other robot as a peer, the shared settings.
 [[nodiscard]] std::string robot_config_yaml(const MissionOptions& mission, std::size_t index);
+
+/// @brief The network settings of the process in role @p role ("robot1", "mothership", "relay", "earth"):
+/// the mission's dds: network fields, with the interfaces narrowed to the host's address when `hosts:` names
+/// the role.
+[[nodiscard]] io::yaml::DdsNetworkFields network_of(const MissionOptions& mission, const std::string& role);
+
+/// @brief speleo-relay's DDS arguments for @p role ("relay" or "earth"): --interface, --peer,
+/// --discovery-server, --discovery-server-id.
+[[nodiscard]] std::vector<std::string> relay_network_args(const MissionOptions& mission,
+                                                          const std::string& role);
 
 /// @brief The mothership config YAML (speleo/mothership/mothership_options.hpp) for @p mission: every robot
 /// with its start transform, the mission's DDS domain and transport, the `mothership:` settings, exports
