@@ -55,8 +55,17 @@ endif()
 # Planning (issue 8): primitives, collision checks, CSQMI, MCTS, inter-robot checks.
 speleo_test_suite(unit/planning LIBS speleo::planning)
 
+# Exploration harness (issue 8, item 5): link model, coverage, time-to-coverage, the team, speleo-bench explore.
+speleo_test_suite(unit/explore LIBS speleo::explore nlohmann_json::nlohmann_json)
+if(TARGET test_unit_explore)
+  add_dependencies(test_unit_explore speleo-bench)
+endif()
+
 # Integration suite: real processes over DDS (needs idl/, qos/, robot_agent/).
 add_subdirectory(integration)
+
+# DDS Security (issue 9, label "security"): secured and unsecured probe processes.
+add_subdirectory(security)
 
 # Baselines of the paper's evaluation (OG, OctoMap, fidelity) and `speleo-bench evaluate` as a subprocess.
 speleo_test_suite(unit/baselines LIBS speleo::baselines speleo::io speleo::sim nlohmann_json::nlohmann_json)

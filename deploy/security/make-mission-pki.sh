@@ -40,7 +40,7 @@ make_ca() {
   [[ -s $out/ca/$n.pem && -s $out/ca/$n.key ]] && return 0
   openssl ecparam -name prime256v1 -genkey -noout -out "$out/ca/$n.key.tmp"
   openssl req -x509 -new -key "$out/ca/$n.key.tmp" -sha256 -days "$days" -subj "/O=Speleo/CN=Speleo $n" \
-    -addext "basicConstraints=critical,CA:TRUE" -addext "keyUsage=critical,keyCertSign,cRLSign" \
+    -addext "basicConstraints=critical,CA:TRUE" -addext "keyUsage=critical,digitalSignature,keyCertSign,cRLSign" \
     -out "$out/ca/$n.pem.tmp"
   chmod 0600 "$out/ca/$n.key.tmp"
   chmod 0644 "$out/ca/$n.pem.tmp"

@@ -15,7 +15,7 @@ void add(eprosima::fastdds::dds::DomainParticipantQos& qos, const std::string& n
 }
 
 std::string file_uri(const std::filesystem::path& path) {
-  return "file:" + std::filesystem::absolute(path).lexically_normal().string();
+  return "file://" + std::filesystem::absolute(path).lexically_normal().string();
 }
 
 }  // namespace
