@@ -21,6 +21,17 @@ target_compile_options(speleo_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-p
 if(SPELEO_NATIVE)
   target_compile_options(speleo_warnings INTERFACE -march=native)
 endif()
+# Fuzzing (issue 9, tests/fuzz/): with clang, every target is instrumented for libFuzzer and built with
+# AddressSanitizer and UndefinedBehaviorSanitizer; the fuzz targets link libFuzzer. tools/fuzz/run-fuzzers.sh.
+option(SPELEO_FUZZ "Build the libFuzzer targets (clang only; sanitizers on everything)" OFF)
+if(SPELEO_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SPELEO_FUZZ needs clang (CC=clang CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)

@@ -67,6 +67,9 @@ add_subdirectory(integration)
 # DDS Security (issue 9, label "security"): secured and unsecured probe processes.
 add_subdirectory(security)
 
+# Fuzz targets (issue 9, label "fuzz"): corpus replay with GCC, libFuzzer programs with SPELEO_FUZZ.
+add_subdirectory(fuzz)
+
 # Baselines of the paper's evaluation (OG, OctoMap, fidelity) and `speleo-bench evaluate` as a subprocess.
 speleo_test_suite(unit/baselines LIBS speleo::baselines speleo::io speleo::sim nlohmann_json::nlohmann_json)
 if(TARGET test_unit_baselines)

@@ -39,6 +39,10 @@ int main(int argc, char** argv) {
       ->needs(mission_opt);
   evaluate_cmd->add_option("--link-bps", mission.link_bits_per_second, "--mission: link bit rate")
       ->needs(mission_opt);
+  evaluate_cmd
+      ->add_option("--products", mission.products,
+                   "--mission: write the relay's offered load per method and resolution into this folder")
+      ->needs(mission_opt);
   evaluate_cmd->add_option("--components", evaluate.components, "K of the memory table")
       ->check(CLI::Range(1, 4096));
   evaluate_cmd->add_option("--seed", evaluate.seed, "EM seeding and GMM sampling");

@@ -370,6 +370,7 @@ int run_mission_evaluate(const MissionEvaluateOptions& options) {
 
   std::filesystem::create_directories(options.output);
   const std::string markdown = mission_eval::write_mission_report(results, options.output);
+  if (!options.products.empty()) mission_eval::write_mission_products(results, options.products);
   nlohmann::json cpu = nlohmann::json::object();
   for (const auto& [what, s] : simulation.cpu_s) cpu[what] = s;
   nlohmann::json run = {{"command", "speleo-bench evaluate --mission"},

@@ -22,6 +22,8 @@ struct MissionEvaluateOptions {
   std::vector<double> resolutions = {0.025, 0.05, 0.1};  ///< OG / OM / fidelity voxel edges, metres
   double link_bits_per_second = 0.25e6;                  ///< the paper's channel
   bool quiet = false;                                    ///< no progress bar
+  /// Non-empty: also write the relay's offered load per method and resolution here (write_mission_products).
+  std::filesystem::path products;
 };
 
 /// Runs the evaluation, writes mission_table.json, mission_table.md, run.json and PNG plots into

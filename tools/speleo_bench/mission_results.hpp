@@ -80,4 +80,9 @@ struct MissionResults {
 /// Writes mission_table.json, mission_table.md and the PNG plots into @p folder; returns the Markdown.
 std::string write_mission_report(const MissionResults& results, const std::filesystem::path& folder);
 
+/// Writes every message of the flight as the relay's offered load (`offered_s,class,robot_id,bytes`, time
+/// order; speleo-relay des --products FILE) into @p folder: gmm_paper.csv, gmm_compact.csv and, per
+/// resolution R, og_R.csv and om_R.csv.
+void write_mission_products(const MissionResults& results, const std::filesystem::path& folder);
+
 }  // namespace speleo::bench::mission_eval
