@@ -23,6 +23,6 @@ add_library(speleo_idl STATIC ${gen_srcs} ${gen_hdrs} ${idl_srcs})
 target_include_directories(speleo_idl PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 # Generated headers are not ours to keep warning-free.
 target_include_directories(speleo_idl SYSTEM PUBLIC "${gen_root}")
-target_link_libraries(speleo_idl PUBLIC fastcdr fastrtps speleo::gmm speleo::geometry)
+target_link_libraries(speleo_idl PUBLIC fastcdr fastrtps speleo::gmm speleo::geometry speleo::baselines)
 set_target_properties(speleo_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(speleo::idl ALIAS speleo_idl)

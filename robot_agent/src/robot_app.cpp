@@ -144,12 +144,24 @@ RobotApp::RobotApp(RobotOptions options)
   peer_monitor_ = std::make_unique<PeerMonitor>(
       *participant_, options_.robot_id, peer_ids, [this](const speleo::RobotStatus& s) { on_peer_status(s); },
       [this](std::uint32_t peer, PeerChange change) { on_peer_change(peer, change); });
+  if (options_.baseline.method != baselines::MapMethod::kGmm) {
+    // A peer's change set counts as its keyframe does: applied here, settling as for GMMs.
+    baseline_ = std::make_unique<BaselineAgent>(*participant_, options_, [this](std::uint32_t peer) {
+      {
+        const std::lock_guard lock(peers_mutex_);
+        if (const auto it = peers_.find(peer); it != peers_.end()) ++it->second.applied;
+      }
+      { const std::lock_guard lock(queue_mutex_); }
+      queue_changed_.notify_all();
+    });
+  }
 }
 
 RobotApp::~RobotApp() {
   request_stop();
   if (odometry_thread_.joinable()) odometry_thread_.join();
   // Readers first (no callback may reach a half-destroyed object), then writers, then the participant.
+  baseline_.reset();
   peer_monitor_.reset();
   keyframes_in_.reset();
   status_out_.reset();
@@ -249,6 +261,10 @@ void RobotApp::process_frame(Frame& frame) {
   grid_worker_->recentre(body.translation());
 
   const sensors::PointCloud points = camera_.to_points(frame.depth);
+  if (baseline_) {  // og / om: raw points into the baseline map, one change set per frame; no GMM
+    baseline_->process_frame(frame.optical_in_world, points);
+    return;
+  }
   if (points.size() < static_cast<std::size_t>(4 * options_.components)) {
     ++frames_skipped_;  // too few returns to learn K components from (facing open space, or a wall at < min)
     return;
@@ -342,7 +358,8 @@ bool RobotApp::settled() const {
     if (peer_monitor_->peer(id).lost) continue;  // a lost peer publishes nothing more: do not wait for it
     if (!p.input_done || p.applied < p.final_published) return false;
   }
-  return grid_worker_->idle();  // every applied keyframe is in the grid
+  if (baseline_ && !baseline_->idle()) return false;  // own change sets not all out and acknowledged
+  return grid_worker_->idle();                        // every applied keyframe is in the grid
 }
 
 std::uint64_t RobotApp::deadline_misses() const {
@@ -361,6 +378,11 @@ void RobotApp::publish_status() {
   s.state(phase_ == RobotPhase::kMapping ? speleo::ROBOT_MAPPING : speleo::ROBOT_STOPPED);
   s.keyframes_published(ks.keyframes_published);
   s.bytes_published(ks.bytes_published);
+  if (baseline_) {  // og / om: change sets take the keyframes' place (peers settle on this count)
+    const BaselinePublisherStats bs = baseline_->publisher_stats();
+    s.keyframes_published(bs.change_sets_made);
+    s.bytes_published(bs.bytes_published);
+  }
   s.peer_keyframes_received(rs.received);
   std::uint64_t applied = 0;
   {
@@ -526,6 +548,16 @@ std::string RobotApp::stats_json() const {
         {"transport", std::string(qos::to_string(options_.dds.transport.kind))},
         {"link_budget_bps", options_.dds.link_budget ? options_.dds.link_budget->bits_per_second() : 0.0}}},
   };
+  j["method"] = std::string(baselines::to_string(options_.baseline.method));
+  if (baseline_) {
+    const nlohmann::json b = baseline_->stats_json();
+    j["change_sets_published"] = b["change_sets_published"];
+    j["bytes_published"] = b["bytes_published"];
+    j["bytes_queued"] = b["bytes_queued"];
+    j["peer_change_sets_received"] = baseline_->subscriber_stats().assembler.sets_completed;
+    j["peer_change_sets_applied"] = applied;
+    j["baseline"] = b;
+  }
   return j.dump(2) + "\n";
 }
 
@@ -544,6 +576,7 @@ void RobotApp::write_outputs() {
     io::write_ply(dir / "grid_occupied.ply", occupied);
   }
   if (!map_.empty()) io::write_map_json(dir / "map.json", gmm::KeyframeGmm{map_, geometry::Pose()});
+  if (baseline_) baseline_->write_outputs(dir);
   io::write_file_atomic(dir / "stats.json", stats_json());
   io::write_file_atomic(
       dir / "status.json",

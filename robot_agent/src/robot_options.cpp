@@ -127,6 +127,7 @@ void RobotOptions::validate() const {
   if (max_iterations < 1) throw std::invalid_argument("gmm.max_iterations: must be >= 1");
   if (!(lambda > 0.0 && lambda <= 1.0)) throw std::invalid_argument("keyframes.lambda: must be in (0, 1]");
   if (!(grid.resolution > 0.0)) throw std::invalid_argument("grid.resolution: must be > 0");
+  if (!(baseline.resolution > 0.0)) throw std::invalid_argument("baseline.resolution: must be > 0");
   if (!(odometry_rate_hz > 0.0 && odometry_rate_hz <= 100.0))
     throw std::invalid_argument("odometry.rate_hz: must be in (0, 100]");
   std::set<std::uint32_t> ids = {robot_id};
@@ -143,7 +144,8 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
   const YAML::Node root = io::yaml::load_yaml_file(path);
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
-  top.only({"robot", "peers", "input", "camera", "gmm", "keyframes", "grid", "dds", "odometry"});
+  top.only({"robot", "peers", "input", "camera", "gmm", "keyframes", "grid", "dds", "odometry", "method",
+            "baseline"});
   const std::filesystem::path base = std::filesystem::absolute(path).parent_path();
 
   RobotOptions o;
@@ -183,6 +185,13 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
   const Fields odo = top.child("odometry");
   odo.only({"rate_hz"});
   o.odometry_rate_hz = odo.number("rate_hz", o.odometry_rate_hz, 0.1, 100.0);
+  const std::string method = top.text("method", "gmm");
+  const std::optional<baselines::MapMethod> m = baselines::parse_map_method(method);
+  if (!m) top.fail("method", "expected gmm, og or om, got '" + method + "'");
+  o.baseline.method = *m;
+  const Fields bl = top.child("baseline");
+  bl.only({"resolution"});
+  o.baseline.resolution = bl.number("resolution", o.baseline.resolution, 0.01, 10.0);
   o.dds.name = "speleo-robot-" + std::to_string(o.robot_id);
   try {
     o.validate();

@@ -34,6 +34,7 @@
 #include "speleo/occupancy/occupancy_grid.hpp"
 #include "speleo/qos/participant.hpp"
 #include "speleo/qos/topic_endpoints.hpp"
+#include "speleo/robot_agent/baseline_agent.hpp"
 #include "speleo/robot_agent/frame_source.hpp"
 #include "speleo/robot_agent/grid_worker.hpp"
 #include "speleo/robot_agent/keyframe_publisher.hpp"
@@ -148,6 +149,8 @@ class RobotApp {
   std::unique_ptr<qos::TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>> odometry_out_;
   std::unique_ptr<qos::TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_out_;
   std::unique_ptr<PeerMonitor> peer_monitor_;  ///< odometry and status readers, per-peer liveliness
+  /// method og / om: own baseline map, change sets out, peers' in (baseline_agent.hpp); null for gmm.
+  std::unique_ptr<BaselineAgent> baseline_;
   std::thread odometry_thread_;
 };
 

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "speleo/baselines/map_method.hpp"
 #include "speleo/geometry/pose.hpp"
 #include "speleo/qos/participant_options.hpp"
 #include "speleo/sim/flight.hpp"
@@ -95,6 +96,15 @@ struct LocalGridOptions {
   bool record_own_only = false;
 };
 
+/// @brief The map a robot builds and shares (`method: gmm | og | om`, `baseline: {resolution: 0.1}`). With
+/// og / om the robot skips the GMMs: per depth frame it raytraces the raw points into its own log-odds map
+/// (mission frame, lattice anchored at 0) and publishes that frame's change set (baseline_agent.hpp);
+/// peers' change sets are fused into its local map.
+struct BaselineOptions {
+  baselines::MapMethod method = baselines::MapMethod::kGmm;
+  double resolution = 0.1;  ///< voxel edge of the og / om map, metres
+};
+
 /// @brief Everything speleo-robot needs.
 struct RobotOptions {
   std::uint32_t robot_id = 0;
@@ -108,6 +118,7 @@ struct RobotOptions {
   LocalGridOptions grid;
   qos::ParticipantOptions dds;  ///< domain, transport, link budget (name is set from the robot id)
   double odometry_rate_hz = 10.0;
+  BaselineOptions baseline;          ///< `method` and `baseline` sections
   std::filesystem::path output_dir;  ///< DIR/robots/<id>; from the command line
 
   /// @throws std::invalid_argument naming the first bad field.
