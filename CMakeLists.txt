@@ -57,3 +57,5 @@ add_subdirectory(relay)
 
 # One-machine launcher (speleo-mission): starts a mission's processes (issue 4).
 add_subdirectory(deploy/mission)
+# Multi-host harness (issue 9): network namespaces, shaped links, the loss/delay forwarder.
+add_subdirectory(deploy/netns)
