@@ -1,10 +1,13 @@
 /// @file bench_main.cpp
 /// @brief speleo-mothership-bench: the mothership core's numbers for docs/benchmarks.md.
 ///
-///   speleo-mothership-bench fuse [--robots 16] [--keyframes 250] [--components 100] [--output FILE.json]
-///     fusion throughput (thread CPU time) of 16 robots' K = 100 keyframes through FusionCore::offer, with
-///     reduction on against reduction off in the same process, with the journal (no fsync, and fsync'd:
-///     wall time), sustained rate per 1,000 keyframes, memory per 1,000 keyframes.
+///   speleo-mothership-bench fuse [--robots 16] [--keyframes 250] [--components 100] [--batch 20]
+///       [--offered-rate 3000] [--journal-dir DIR] [--output FILE.json]
+///     fusion throughput of 16 robots' K = 100 keyframes through FusionCore, thread CPU time and wall time
+///     per 1,000-keyframe window, all runs in one process: no reduction and no journal (baseline); reduction;
+///     reduction + journal on a disk file with group commit (one fdatasync per --batch keyframes); the same
+///     with keyframes arriving at --offered-rate, each batch all that arrived (as the service's fusion
+///     thread); and one fdatasync per keyframe (the old way). Memory per 1,000 keyframes.
 ///   speleo-mothership-bench fidelity --journal DIR/mothership/journal.sgj --world SPEC [--resolution 0.1]
 ///     [--divergence 0.02,0.05,0.1] [--output FILE.json]
 ///     occupancy F1 against the simulator's ground truth of: the union of the robots' own maps (each robot's
@@ -20,6 +23,7 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include "speleo/baselines/fidelity.hpp"
 #include "speleo/mothership/fusion_core.hpp"
@@ -102,58 +106,112 @@ Workload make_workload(int robots, int per_robot, int k) {
   return w;
 }
 
-nlohmann::json run_fuse(const Workload& w, bool reduce, const std::filesystem::path& journal, bool fsync) {
+/// One fusion run: how keyframes reach FusionCore and what the journal does.
+struct RunSpec {
+  bool reduce = true;
+  bool journal = false;
+  bool fsync = false;
+  std::size_t batch = 1;      ///< keyframes per offer_batch (group commit: one fdatasync each)
+  double offered_rate = 0.0;  ///< > 0: keyframes arrive at this rate (wall clock); each batch takes all
+                              ///< that have arrived (at most max_batch), as the service's fusion thread does
+  std::size_t max_batch = 1000;
+};
+
+nlohmann::json run_fuse(const Workload& w, const RunSpec& spec, const std::filesystem::path& journal) {
   sm::MothershipOptions o = w.options;
-  o.reduction.enabled = reduce;
-  o.journal.fsync = fsync;
-  if (!journal.empty()) std::filesystem::remove(journal);
+  o.reduction.enabled = spec.reduce;
+  o.journal.fsync = spec.fsync;
+  if (spec.journal) std::filesystem::remove(journal);
   const double rss0 = rss_mib();
-  sm::FusionCore core(o, journal);
-  std::vector<double> window_rates;
-  const auto wall0 = std::chrono::steady_clock::now();
+  sm::FusionCore core(o, spec.journal ? journal : std::filesystem::path());
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> cpu_windows, wall_windows;
+  const auto wall0 = Clock::now();
   const double t0 = thread_cpu_s();
-  double tw = t0;
-  for (std::size_t i = 0; i < w.keyframes.size(); ++i) {
-    if (core.offer(w.keyframes[i]).outcome != sm::Outcome::kFused) throw std::runtime_error("not fused");
-    if ((i + 1) % 1000 == 0) {
-      const double now = thread_cpu_s();
-      window_rates.push_back(1000.0 / (now - tw));
-      tw = now;
+  double cpu_mark = t0;
+  auto wall_mark = wall0;
+  std::size_t done = 0, mark_done = 0, batches = 0, max_backlog = 0;
+  const std::size_t n = w.keyframes.size();
+  const std::span<const sm::IncomingKeyframe> all(w.keyframes);
+  while (done < n) {
+    std::size_t take = std::min(spec.batch, n - done);
+    if (spec.offered_rate > 0.0) {
+      const double since = std::chrono::duration<double>(Clock::now() - wall0).count();
+      const auto arrived = std::min(n, static_cast<std::size_t>(since * spec.offered_rate));
+      if (arrived <= done) {  // nothing waiting: sleep until the next keyframe arrives
+        std::this_thread::sleep_until(
+            wall0 + std::chrono::duration_cast<Clock::duration>(
+                        std::chrono::duration<double>(static_cast<double>(done + 1) / spec.offered_rate)));
+        continue;
+      }
+      max_backlog = std::max(max_backlog, arrived - done);
+      take = std::min(arrived - done, spec.max_batch);
+    }
+    for (const sm::OfferResult& r : core.offer_batch(all.subspan(done, take))) {
+      if (r.outcome != sm::Outcome::kFused) throw std::runtime_error("not fused: " + r.reason);
+    }
+    ++batches;
+    const std::size_t before = done;
+    done += take;
+    if (done / 1000 != before / 1000 || done == n) {  // a window ends in this batch
+      const double cpu_now = thread_cpu_s();
+      const auto wall_now = Clock::now();
+      const auto kfs = static_cast<double>(done - mark_done);  // ~1,000 (a batch may run past the mark)
+      cpu_windows.push_back(kfs / (cpu_now - cpu_mark));
+      wall_windows.push_back(kfs / std::chrono::duration<double>(wall_now - wall_mark).count());
+      cpu_mark = cpu_now;
+      wall_mark = wall_now;
+      mark_done = done;
     }
   }
   const double cpu = thread_cpu_s() - t0;
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  const double n = static_cast<double>(w.keyframes.size());
-  return {{"reduction", reduce},
-          {"journal", !journal.empty()},
-          {"fsync", fsync},
-          {"keyframes", w.keyframes.size()},
-          {"thread_cpu_s", cpu},
-          {"wall_s", wall},
-          {"keyframes_per_s_cpu", n / cpu},
-          {"keyframes_per_s_wall", n / wall},
-          {"per_1000_keyframes_per_s_cpu", window_rates},
-          {"components", core.component_count()},
-          {"map_bytes", core.memory_bytes()},
-          {"map_bytes_per_1000_keyframes", 1000.0 * static_cast<double>(core.memory_bytes()) / n},
-          {"rss_growth_mib", rss_mib() - rss0}};
+  const double wall = std::chrono::duration<double>(Clock::now() - wall0).count();
+  const double nd = static_cast<double>(n);
+  nlohmann::json out = {
+      {"reduction", spec.reduce},
+      {"journal", spec.journal},
+      {"fsync", spec.fsync},
+      {"batch", spec.offered_rate > 0.0 ? nlohmann::json("arrived") : nlohmann::json(spec.batch)},
+      {"keyframes", n},
+      {"batches", batches},
+      {"journal_syncs", core.journal_syncs()},
+      {"thread_cpu_s", cpu},
+      {"wall_s", wall},
+      {"keyframes_per_s_cpu", nd / cpu},
+      {"keyframes_per_s_wall", nd / wall},
+      {"per_1000_keyframes_per_s_cpu", cpu_windows},
+      {"per_1000_keyframes_per_s_wall", wall_windows},
+      {"slowest_window_per_s_cpu", *std::min_element(cpu_windows.begin(), cpu_windows.end())},
+      {"slowest_window_per_s_wall", *std::min_element(wall_windows.begin(), wall_windows.end())},
+      {"components", core.component_count()},
+      {"map_bytes", core.memory_bytes()},
+      {"map_bytes_per_1000_keyframes", 1000.0 * static_cast<double>(core.memory_bytes()) / nd},
+      {"rss_growth_mib", rss_mib() - rss0}};
+  if (spec.offered_rate > 0.0) {
+    out["offered_keyframes_per_s"] = spec.offered_rate;
+    out["max_backlog_keyframes"] = max_backlog;
+    out["mean_batch"] = nd / static_cast<double>(batches);
+  }
+  if (spec.journal) out["journal_file"] = journal.string();
+  return out;
 }
 
-int fuse(int robots, int per_robot, int k, const std::string& output) {
+int fuse(int robots, int per_robot, int k, std::size_t batch, double offered_rate,
+         const std::filesystem::path& journal_dir, const std::string& output) {
   const Workload w = make_workload(robots, per_robot, k);
-  const std::filesystem::path journal =
-      std::filesystem::temp_directory_path() / "speleo_mothership_bench.sgj";
+  std::filesystem::create_directories(journal_dir);
+  const std::filesystem::path journal = journal_dir / "speleo_mothership_bench.sgj";
   nlohmann::json runs = nlohmann::json::array();
-  runs.push_back(run_fuse(w, false, {}, false));  // baseline: no reduction, no journal
-  runs.push_back(run_fuse(w, true, {}, false));
-  runs.push_back(run_fuse(w, true, journal, false));
-  runs.push_back(run_fuse(w, true, journal, true));
+  runs.push_back(run_fuse(w, {.reduce = false}, journal));  // baseline: no reduction, no journal
+  runs.push_back(run_fuse(w, {.reduce = true}, journal));
+  runs.push_back(run_fuse(w, {.reduce = true, .journal = true, .fsync = true, .batch = batch}, journal));
+  runs.push_back(
+      run_fuse(w, {.reduce = true, .journal = true, .fsync = true, .offered_rate = offered_rate}, journal));
+  runs.push_back(run_fuse(w, {.reduce = true, .journal = true, .fsync = true, .batch = 1}, journal));
   std::filesystem::remove(journal);
-  const nlohmann::json out = {{"bench", "mothership fuse"},
-                              {"robots", robots},
-                              {"keyframes_per_robot", per_robot},
-                              {"components_per_keyframe", k},
-                              {"runs", runs}};
+  const nlohmann::json out = {{"bench", "mothership fuse"},          {"robots", robots},
+                              {"keyframes_per_robot", per_robot},    {"components_per_keyframe", k},
+                              {"journal_dir", journal_dir.string()}, {"runs", runs}};
   std::cout << out.dump(2) << std::endl;
   if (!output.empty()) std::ofstream(output) << out.dump(2) << "\n";
   return 0;
@@ -279,6 +337,15 @@ int main(int argc, char** argv) {
   f->add_option("--robots", robots);
   f->add_option("--keyframes", per_robot, "keyframes per robot");
   f->add_option("--components", k);
+  std::size_t batch = 20;
+  double offered_rate = 3000.0;
+  std::string journal_dir = std::filesystem::temp_directory_path().string();
+  f->add_option("--batch", batch, "keyframes per group commit (20: what arrives in 10 ms at 2,000/s)")
+      ->capture_default_str();
+  f->add_option("--offered-rate", offered_rate, "arrival rate of the paced run, keyframes/s")
+      ->capture_default_str();
+  f->add_option("--journal-dir", journal_dir, "folder of the journal file (a real disk)")
+      ->capture_default_str();
   f->add_option("--output", output);
   auto* d = cli.add_subcommand("fidelity", "occupancy F1 of fused maps against ground truth");
   d->add_option("--journal", journal)->required();
@@ -289,7 +356,7 @@ int main(int argc, char** argv) {
   d->add_option("--output", output);
   CLI11_PARSE(cli, argc, argv);
   try {
-    if (*f) return fuse(robots, per_robot, k, output);
+    if (*f) return fuse(robots, per_robot, k, batch, offered_rate, journal_dir, output);
     return fidelity(journal, world, res, divergences, cap, output);
   } catch (const std::exception& e) {
     std::cerr << "speleo-mothership-bench: " << e.what() << std::endl;

@@ -152,7 +152,7 @@ void Exporter::write_all(const CoreSnapshot& core, const ServiceState& state, do
   io::write_file_atomic(file("map.sgmm"),
                         std::string_view(reinterpret_cast<const char*>(sgmm.data()), sgmm.size()));
 
-  std::mt19937_64 rng(exports_ + 1);
+  std::mt19937_64 rng(core.map.digest());  // the same map, the same points (byte-equal exports)
   io::write_file_atomic(file("map.ply"),
                         encode_robot_ply(sample_points(core.map, options_.exports.ply_points, rng)));
 

@@ -31,62 +31,106 @@ void FusionCore::fuse_locked(const JournalRecord& rec) {
 }
 
 OfferResult FusionCore::offer(const IncomingKeyframe& kf) {
-  OfferResult result;
-  const KnownRobot* robot = options_.robot(kf.robot_id);
-  // The mission-frame keyframe, through the journal's own encoding so that what is fused now is exactly
-  // what a replay will fuse (the paper form is float32 throughout, as the map).
-  JournalRecord rec;
-  if (robot != nullptr && kf.keyframe) {
-    const gmm::KeyframeGmm mission = to_mission_frame(*kf.keyframe, *robot);
-    gmm::DecodeResult round = gmm::decode_paper(gmm::encode_paper(mission));
-    if (round) {
-      rec.keyframe = std::move(*round.value);
+  return std::move(offer_batch(std::span<const IncomingKeyframe>(&kf, 1)).front());
+}
+
+std::vector<OfferResult> FusionCore::offer_batch(std::span<const IncomingKeyframe> batch) {
+  // Outside the lock: each keyframe into the mission frame, through the journal's own encoding, so that what
+  // is fused now is exactly what a replay will fuse (the paper form is float32 throughout, as the map).
+  std::vector<JournalRecord> recs(batch.size());
+  std::vector<std::vector<std::uint8_t>> papers(batch.size());
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    const IncomingKeyframe& kf = batch[i];
+    const KnownRobot* robot = options_.robot(kf.robot_id);
+    if (robot == nullptr || !kf.keyframe) continue;
+    try {
+      papers[i] = gmm::encode_paper(to_mission_frame(*kf.keyframe, *robot));
+    } catch (const std::exception&) {
+      continue;  // not encodable in the mission frame: rejected "not_transformable" below
     }
+    gmm::DecodeResult round = gmm::decode_paper(papers[i]);
+    if (round) recs[i].keyframe = std::move(*round.value);
+    recs[i].robot_id = kf.robot_id;
+    recs[i].sequence_number = kf.sequence_number;
+    recs[i].stamp_ns = kf.stamp_ns;
+    recs[i].bytes_received = kf.bytes;
   }
+  std::vector<OfferResult> results(batch.size());
+  std::vector<std::size_t> accepted;
+  std::map<std::uint32_t, std::optional<std::uint64_t>> last_before;  // to undo a failed commit
   const std::lock_guard lock(mutex_);
-  RobotCounters& c = robots_[kf.robot_id];
-  ++c.received;
-  c.bytes_received += kf.bytes;
-  const auto reject = [&](const std::string& reason) {
-    ++c.rejected;
-    ++c.rejected_by_reason[reason];
-    result.outcome = Outcome::kRejected;
-    result.reason = reason;
-    return result;
-  };
-  if (robot == nullptr) return reject("unknown_robot");
-  if (!kf.keyframe) return reject(kf.rejection.empty() ? "invalid" : kf.rejection);
-  if (rec.keyframe.mixture.empty()) return reject("not_transformable");
-  std::set<std::uint64_t>& seen = fused_sequences_[kf.robot_id];
-  if (seen.count(kf.sequence_number) != 0) {
-    ++c.duplicates;
-    c.bytes_received -= kf.bytes;  // bytes of fused keyframes only once
-    result.outcome = Outcome::kDuplicate;
-    result.reason = "duplicate";
-    return result;
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    const IncomingKeyframe& kf = batch[i];
+    OfferResult& result = results[i];
+    RobotCounters& c = robots_[kf.robot_id];
+    ++c.received;
+    c.bytes_received += kf.bytes;
+    const auto reject = [&](const std::string& reason) {
+      ++c.rejected;
+      ++c.rejected_by_reason[reason];
+      result.outcome = Outcome::kRejected;
+      result.reason = reason;
+    };
+    if (options_.robot(kf.robot_id) == nullptr) {
+      reject("unknown_robot");
+      continue;
+    }
+    if (!kf.keyframe) {
+      reject(kf.rejection.empty() ? "invalid" : kf.rejection);
+      continue;
+    }
+    if (recs[i].keyframe.mixture.empty()) {
+      reject("not_transformable");
+      continue;
+    }
+    std::set<std::uint64_t>& seen = fused_sequences_[kf.robot_id];
+    if (seen.count(kf.sequence_number) != 0) {
+      ++c.duplicates;
+      c.bytes_received -= kf.bytes;  // bytes of fused keyframes only once
+      result.outcome = Outcome::kDuplicate;
+      result.reason = "duplicate";
+      continue;
+    }
+    if (c.last_sequence && kf.sequence_number < *c.last_sequence) {
+      reject("sequence_back");
+      continue;
+    }
+    last_before.try_emplace(kf.robot_id, c.last_sequence);
+    c.last_sequence = kf.sequence_number;  // tentative until the commit: later samples of the batch see it
+    seen.insert(kf.sequence_number);
+    accepted.push_back(i);
   }
-  if (c.last_sequence && kf.sequence_number < *c.last_sequence) return reject("sequence_back");
-  rec.robot_id = kf.robot_id;
-  rec.sequence_number = kf.sequence_number;
-  rec.stamp_ns = kf.stamp_ns;
-  rec.bytes_received = kf.bytes;
-  if (journal_) {
-    std::string error;
-    if (!journal_->append(rec, error)) {
+  if (accepted.empty()) return results;
+  std::string error;
+  if (journal_ && !commit_locked(accepted, recs, papers, error)) {
+    for (const auto& [robot, last] : last_before) robots_[robot].last_sequence = last;
+    for (const std::size_t i : accepted) {
+      RobotCounters& c = robots_[batch[i].robot_id];
+      fused_sequences_[batch[i].robot_id].erase(batch[i].sequence_number);
       ++c.rejected;
       ++c.rejected_by_reason["journal_failed"];
-      result.outcome = Outcome::kJournalFailed;
-      result.reason = error;
-      return result;
+      results[i].outcome = Outcome::kJournalFailed;
+      results[i].reason = error;
     }
+    return results;
   }
-  ++c.fused;
-  c.last_sequence = kf.sequence_number;
-  seen.insert(kf.sequence_number);
-  result.fuse = map_.add_keyframe(rec.robot_id, rec.sequence_number, rec.stamp_ns, rec.keyframe);
-  result.outcome = Outcome::kFused;
-  result.mission_keyframe = std::move(rec.keyframe);
-  return result;
+  for (const std::size_t i : accepted) {
+    JournalRecord& rec = recs[i];
+    ++robots_[rec.robot_id].fused;
+    results[i].fuse = map_.add_keyframe(rec.robot_id, rec.sequence_number, rec.stamp_ns, rec.keyframe);
+    results[i].outcome = Outcome::kFused;
+    results[i].mission_keyframe = std::move(rec.keyframe);
+  }
+  return results;
+}
+
+bool FusionCore::commit_locked(const std::vector<std::size_t>& accepted,
+                               const std::vector<JournalRecord>& recs,
+                               const std::vector<std::vector<std::uint8_t>>& papers, std::string& error) {
+  std::vector<std::vector<std::uint8_t>> payloads;
+  payloads.reserve(accepted.size());
+  for (const std::size_t i : accepted) payloads.push_back(encode_record_payload(recs[i], papers[i]));
+  return journal_->append_batch(payloads, error);
 }
 
 CoreSnapshot FusionCore::snapshot() const {
@@ -114,6 +158,11 @@ std::size_t FusionCore::component_count() const {
 std::size_t FusionCore::memory_bytes() const {
   const std::lock_guard lock(mutex_);
   return map_.memory_bytes();
+}
+
+std::uint64_t FusionCore::journal_syncs() const {
+  const std::lock_guard lock(mutex_);
+  return journal_ ? journal_->syncs() : 0;
 }
 
 ReplayReport FusionCore::replay_report() const {

@@ -180,7 +180,10 @@ FuseStats GlobalMap::add_keyframe(std::uint32_t robot_id, std::uint64_t sequence
   const auto index = static_cast<std::uint32_t>(data_.keyframes.size());
   const double support = std::max<double>(1.0, kf.mixture.support_size());
   FuseStats stats;
-  for (const gmm::Gaussian& g : kf.mixture.components()) {
+  const auto& gs = kf.mixture.components();
+  for (std::size_t i = 0; i < gs.size(); ++i) {
+    if (i + 2 < gs.size()) reducer_.prefetch(gs[i + 2].mean);  // overlap the next lookups' cache misses
+    const gmm::Gaussian& g = gs[i];
     MapComponent c;
     c.mean = g.mean;
     c.cov = g.cov;
@@ -201,8 +204,7 @@ FuseStats GlobalMap::add_keyframe(std::uint32_t robot_id, std::uint64_t sequence
 
 std::size_t GlobalMap::memory_bytes() const {
   return data_.components.capacity() * sizeof(MapComponent) +
-         data_.keyframes.capacity() * sizeof(KeyframeRecord) +
-         data_.components.size() * (sizeof(std::uint32_t) + 16);  // hash: one index each + node share
+         data_.keyframes.capacity() * sizeof(KeyframeRecord) + reducer_.memory_bytes();
 }
 
 }  // namespace speleo::mothership

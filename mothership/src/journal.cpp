@@ -72,7 +72,10 @@ std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
 }
 
 std::vector<std::uint8_t> encode_record_payload(const JournalRecord& r) {
-  const std::vector<std::uint8_t> paper = gmm::encode_paper(r.keyframe);
+  return encode_record_payload(r, gmm::encode_paper(r.keyframe));
+}
+
+std::vector<std::uint8_t> encode_record_payload(const JournalRecord& r, std::span<const std::uint8_t> paper) {
   std::vector<std::uint8_t> out;
   out.reserve(kPayloadFixedBytes + paper.size());
   put_u32(out, r.robot_id);
@@ -83,8 +86,8 @@ std::vector<std::uint8_t> encode_record_payload(const JournalRecord& r) {
   return out;
 }
 
-Journal::Journal(const std::filesystem::path& path, bool fsync_each, const Replay& replay)
-    : path_(path), fsync_each_(fsync_each) {
+Journal::Journal(const std::filesystem::path& path, bool sync, const Replay& replay)
+    : path_(path), sync_(sync) {
   std::string bytes;
   const bool exists = std::filesystem::exists(path);
   if (exists) bytes = io::read_file(path);
@@ -169,20 +172,31 @@ bool Journal::append(const JournalRecord& record, std::string& error) {
     error = path_.string() + ": cannot encode the record: " + e.what();
     return false;
   }
+  return append_batch(std::span<const std::vector<std::uint8_t>>(&payload, 1), error);
+}
+
+bool Journal::append_batch(std::span<const std::vector<std::uint8_t>> payloads, std::string& error) {
+  if (payloads.empty()) return true;
+  std::size_t total = 0;
+  for (const auto& p : payloads) total += kRecordHeaderBytes + p.size();
   std::vector<std::uint8_t> out;
-  out.reserve(kRecordHeaderBytes + payload.size());
-  put_u32(out, static_cast<std::uint32_t>(payload.size()));
-  put_u32(out, crc32(payload));
-  out.insert(out.end(), payload.begin(), payload.end());
-  if (!write_all(fd_, out.data(), out.size())) {
-    error = sys_error(path_, "append");
-    // Cut a partly written record off, so the next append starts at a record boundary.
-    if (::ftruncate(fd_, static_cast<off_t>(size_)) != 0) error += " (and truncate failed)";
-    return false;
+  out.reserve(total);
+  for (const auto& p : payloads) {
+    put_u32(out, static_cast<std::uint32_t>(p.size()));
+    put_u32(out, crc32(p));
+    out.insert(out.end(), p.begin(), p.end());
   }
-  if (fsync_each_ && ::fdatasync(fd_) != 0) {
-    error = sys_error(path_, "fdatasync");
+  const auto cut_back = [&](const char* step) {
+    error = sys_error(path_, step);
+    // Cut the partly written (or not durable) batch off, so the next append starts at a record boundary and
+    // a replay never fuses a keyframe that was reported as not fused.
+    if (::ftruncate(fd_, static_cast<off_t>(size_)) != 0) error += " (and truncating it back failed)";
     return false;
+  };
+  if (!write_all(fd_, out.data(), out.size())) return cut_back("append");
+  if (sync_) {
+    ++syncs_;
+    if (::fdatasync(fd_) != 0) return cut_back("fdatasync");
   }
   size_ += out.size();
   return true;

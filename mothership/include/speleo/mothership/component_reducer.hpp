@@ -16,9 +16,19 @@
 /// is computed, and never come from j's own keyframe (EM already separated those). Merges only ever go new ->
 /// existing, so the work per keyframe is K times the candidates in 8 cells, and the result depends only on
 /// the order of keyframes.
+///
+/// Layout (for speed: fusion is bound by memory latency, the candidate scan of a map of ~10^5-10^6
+/// components). Each cell keeps, next to a component's index, a copy of what the gate needs (mean, trace,
+/// keyframe: 24 bytes), so the scan over a cell reads one contiguous array instead of one 136-byte component
+/// per candidate. Cells live in an open-addressing table (linear probing, power-of-two capacity, at most
+/// half full). A query first computes its 8 cells and prefetches their table slots, then their candidate
+/// arrays, then gathers the gate's survivors and prefetches those components before it computes any merge
+/// cost, so the cache misses overlap instead of queueing; prefetch() lets the caller start the next query's
+/// table lookups early. The copies are refreshed whenever a merge changes a component (mean, trace,
+/// keyframe), so the decisions are exactly those of a scan over the components themselves.
 
+#include <array>
 #include <cstdint>
-#include <unordered_map>
 #include <vector>
 
 #include <Eigen/Core>
@@ -55,14 +65,42 @@ class ComponentReducer {
   /// Adds @p c to @p components, or merges it into an existing one (criterion above). Returns true when
   /// merged. @p c must have refresh_derived() done.
   bool insert(std::vector<MapComponent>& components, MapComponent c);
+  /// A hint: starts loading the table slots a later insert() of a component with mean @p mean will read.
+  void prefetch(const Eigen::Vector3f& mean) const;
   [[nodiscard]] const ReductionOptions& options() const { return options_; }
   [[nodiscard]] std::uint64_t cell_of(const Eigen::Vector3f& p) const;
+  /// Bytes the hash holds (cells, their candidates, the table).
+  [[nodiscard]] std::size_t memory_bytes() const;
 
  private:
-  void move_cell(std::uint32_t index, std::uint64_t from, std::uint64_t to);
+  /// What the gate reads of a component, kept in its cell.
+  struct Candidate {
+    Eigen::Vector3f mean;
+    float trace = 0.0f;
+    std::uint32_t keyframe = 0;
+    std::uint32_t index = 0;  ///< into the components
+  };
+  using Cell = std::vector<Candidate>;
+  struct Slot {
+    std::uint64_t key = 0;
+    bool used = false;
+    Cell cell;
+  };
+
+  /// The cell with key @p key, or nullptr (valid until a cell is created).
+  [[nodiscard]] Cell* find_cell(std::uint64_t key);
+  /// The cell with key @p key, created empty when absent.
+  [[nodiscard]] Cell& cell(std::uint64_t key);
+  void grow_table();
+  /// The keys of the 2 x 2 x 2 cells nearest @p mean.
+  [[nodiscard]] std::array<std::uint64_t, 8> nearest_cells(const Eigen::Vector3f& mean) const;
+  /// Refreshes component @p index's candidate after a merge, moving it when its cell changed.
+  void update(const MapComponent& c, std::uint32_t index, std::uint64_t old_cell);
 
   ReductionOptions options_;
-  std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> cells_;
+  std::vector<Slot> slots_;  ///< open-addressing table of the cells
+  std::size_t cell_count_ = 0;
+  std::vector<std::uint32_t> survivors_;  ///< scratch: candidates that passed the gate
 };
 
 }  // namespace speleo::mothership

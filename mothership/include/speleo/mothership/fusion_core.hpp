@@ -12,6 +12,16 @@
 ///  4. s is below r's last fused sequence number                 -> rejected, "sequence_back"
 ///  5. otherwise: moved into the mission frame with r's start transform (R mu + t, R Sigma R^T), journaled
 ///     (fsync'd), then fused.
+///
+/// Group commit and the durability contract. offer_batch() decides on every sample of a batch in order (a
+/// sample sees the decisions on those before it: a twin later in the same batch is a duplicate), writes the
+/// accepted ones to the journal with one write and one fdatasync, and only then fuses them and counts them as
+/// fused. So whatever a snapshot (an export, summary.json, a product for the relay) shows as fused is on
+/// disk: a kill -9 loses nothing that was acknowledged as fused. It can lose the batch in flight (taken from
+/// the DDS reader, not yet synced): those were never reported fused, and the robots' transient-local,
+/// keep-all writer history (speleo_keyframe_writer: the last 4,096 keyframes per robot) re-delivers them to
+/// the restarted mothership, which fuses them then. When the journal write or sync fails, the whole batch is
+/// cut off the journal and counted rejected ("journal_failed"); nothing of it is fused.
 
 #include <chrono>
 #include <cstdint>
@@ -21,7 +31,9 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "speleo/gmm/keyframe.hpp"
 #include "speleo/mothership/global_map.hpp"
@@ -75,17 +87,25 @@ class FusionCore {
   /// @throws std::runtime_error when the journal cannot be opened.
   FusionCore(const MothershipOptions& options, const std::filesystem::path& journal_path);
 
-  /// Decides on @p kf (see the file comment), journals and fuses it when accepted.
+  /// Decides on @p kf (see the file comment), journals and fuses it when accepted: a batch of one.
   [[nodiscard]] OfferResult offer(const IncomingKeyframe& kf);
+  /// Group commit of @p batch (see the file comment): one result per sample, in order.
+  [[nodiscard]] std::vector<OfferResult> offer_batch(std::span<const IncomingKeyframe> batch);
 
   [[nodiscard]] CoreSnapshot snapshot() const;
   [[nodiscard]] std::size_t keyframe_count() const;
   [[nodiscard]] std::size_t component_count() const;
   [[nodiscard]] std::size_t memory_bytes() const;
   [[nodiscard]] ReplayReport replay_report() const;
+  /// Journal fdatasyncs so far (one per batch with an accepted keyframe); 0 without a journal.
+  [[nodiscard]] std::uint64_t journal_syncs() const;
 
  private:
   void fuse_locked(const JournalRecord& rec);
+  /// Appends the accepted records (their paper forms already made) as one batch; false with @p error set.
+  [[nodiscard]] bool commit_locked(const std::vector<std::size_t>& accepted,
+                                   const std::vector<JournalRecord>& recs,
+                                   const std::vector<std::vector<std::uint8_t>>& papers, std::string& error);
 
   MothershipOptions options_;
   mutable std::mutex mutex_;

@@ -102,7 +102,7 @@ class GlobalMap {
   [[nodiscard]] const MapData& data() const { return data_; }
   [[nodiscard]] std::size_t component_count() const { return data_.components.size(); }
   [[nodiscard]] std::size_t keyframe_count() const { return data_.keyframes.size(); }
-  /// Bytes the map holds (components, keyframe records, hash index estimate).
+  /// Bytes the map holds (components, keyframe records, the spatial hash).
   [[nodiscard]] std::size_t memory_bytes() const;
 
  private:
