@@ -299,7 +299,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   }
   if (discovery.pid > 0) {
     discovery.poll();
-    if (!discovery.exit_code) kill(discovery.pid, SIGTERM);
+    if (!discovery.exit_code) kill(discovery.pid, SIGINT);  // it shuts down on SIGINT, ignores SIGTERM
     const auto deadline = Clock::now() + std::chrono::seconds(5);
     while (!discovery.exit_code && Clock::now() < deadline) {
       discovery.poll();
