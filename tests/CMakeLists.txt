@@ -79,3 +79,6 @@ endif()
 # Services (issues 5 and 6): each its own test executable, so each builds and runs on its own.
 add_subdirectory(mothership)
 add_subdirectory(relay)
+
+# Multi-host harness and link faults (issue 9): processes in network namespaces (labels multihost, fault).
+add_subdirectory(multihost)

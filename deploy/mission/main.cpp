@@ -1,15 +1,18 @@
 /// @file main.cpp
-/// @brief speleo-mission: `speleo-mission run MISSION.yaml --output DIR [--duration S]` (and `check`).
+/// @brief speleo-mission: `speleo-mission run MISSION.yaml --output DIR [--duration S]` (and `check`, and
+/// `configs MISSION.yaml --output DIR`: the per-host files of a multi-host mission, host_configs.hpp).
 
 #include <signal.h>
 
 #include <atomic>
+#include <chrono>
 #include <exception>
 #include <iostream>
 #include <thread>
 
 #include <CLI/CLI.hpp>
 
+#include "speleo/mission/host_configs.hpp"
 #include "speleo/mission/mission_runner.hpp"
 
 namespace {
@@ -51,12 +54,26 @@ int main(int argc, char** argv) {
 
   CLI::App* check_cmd = cli.add_subcommand("check", "Validate MISSION.yaml and exit");
   check_cmd->add_option("mission", mission_file, "Mission YAML")->required();
+  CLI::App* configs_cmd = cli.add_subcommand(
+      "configs", "Write each host's config files (multi-host: copy DIR/<host>/ to /etc/speleo)");
+  configs_cmd->add_option("mission", mission_file, "Mission YAML")->required();
+  configs_cmd->add_option("--output", output, "Output folder (DIR/robot<ID>/, DIR/mothership/, ...)")
+      ->required();
   CLI11_PARSE(cli, argc, argv);
 
   try {
     const speleo::mission::MissionOptions mission = speleo::mission::load_mission(mission_file);
     if (*check_cmd) {
       std::cout << mission_file << ": ok (" << mission.robots.size() << " robots)\n";
+      return 0;
+    }
+    if (*configs_cmd) {
+      const auto epoch = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                             std::chrono::system_clock::now().time_since_epoch() + std::chrono::minutes(10))
+                             .count();
+      for (const auto& p :
+           speleo::mission::write_host_configs(mission, output, static_cast<std::uint64_t>(epoch)))
+        std::cout << p.string() << "\n";
       return 0;
     }
     run.output_dir = output;

@@ -68,6 +68,7 @@ class OwnedReader {
   }
   OwnedReader(const OwnedReader&) = delete;
   OwnedReader& operator=(const OwnedReader&) = delete;
+  [[nodiscard]] DataReader& reader() { return *reader_; }
 
  private:
   qos::Participant& participant_;
@@ -84,7 +85,9 @@ struct MothershipService::Product {
 class MothershipService::Dds {
  public:
   Dds(MothershipService& owner, const MothershipOptions& o)
-      : participant_(participant_options(o)), keyframe_listener_(owner, o), odometry_listener_(owner) {
+      : participant_(participant_options(o)), keyframe_listener_(owner), odometry_listener_(owner) {
+    limits_.max_components = o.keyframes.max_components;
+    limits_.weight_tolerance = o.keyframes.weight_tolerance;
     keyframes_ = std::make_unique<OwnedReader<speleo::KeyframePubSubType>>(participant_, idl::kKeyframes,
                                                                            &keyframe_listener_);
     odometry_ = std::make_unique<OwnedReader<speleo::OdometryPubSubType>>(participant_, idl::kOdometry,
@@ -101,6 +104,30 @@ class MothershipService::Dds {
   }
 
   [[nodiscard]] bool write(const speleo::MapProduct& p) { return products_ && products_->write(p); }
+  /// Takes up to @p max keyframe samples from the reader (all there are, usually), each checked by
+  /// idl::from_message.
+  [[nodiscard]] std::vector<IncomingKeyframe> take_keyframes(std::size_t max) {
+    std::vector<IncomingKeyframe> out;
+    speleo::Keyframe msg;
+    SampleInfo info;
+    while (out.size() < max &&
+           keyframes_->reader().take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      IncomingKeyframe kf;
+      kf.robot_id = msg.robot_id();
+      kf.sequence_number = msg.sequence_number();
+      kf.stamp_ns = msg.stamp_ns();
+      kf.bytes = speleo::Keyframe::getCdrSerializedSize(msg) + 4;
+      idl::KeyframeCheck check = idl::from_message(msg, limits_);
+      if (check) {
+        kf.keyframe = std::move(check.value->keyframe);
+      } else {
+        kf.rejection = std::string(idl::to_string(check.reason));
+      }
+      out.push_back(std::move(kf));
+    }
+    return out;
+  }
   [[nodiscard]] std::map<std::uint32_t, std::uint64_t> deadline_misses() const {
     return odometry_listener_.misses();
   }
@@ -117,35 +144,15 @@ class MothershipService::Dds {
   }
 
  private:
+  /// Only wakes the fusion thread: samples are taken there (take_keyframes), so the DDS receive thread never
+  /// waits for the journal's disk.
   class KeyframeListener : public qos::CountingReaderListener {
    public:
-    KeyframeListener(MothershipService& owner, const MothershipOptions& o) : owner_(owner) {
-      limits_.max_components = o.keyframes.max_components;
-      limits_.weight_tolerance = o.keyframes.weight_tolerance;
-    }
-    void on_data_available(DataReader* reader) override {
-      speleo::Keyframe msg;
-      SampleInfo info;
-      while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data) continue;
-        IncomingKeyframe kf;
-        kf.robot_id = msg.robot_id();
-        kf.sequence_number = msg.sequence_number();
-        kf.stamp_ns = msg.stamp_ns();
-        kf.bytes = speleo::Keyframe::getCdrSerializedSize(msg) + 4;
-        idl::KeyframeCheck check = idl::from_message(msg, limits_);
-        if (check) {
-          kf.keyframe = std::move(check.value->keyframe);
-        } else {
-          kf.rejection = std::string(idl::to_string(check.reason));
-        }
-        owner_.on_keyframe(kf);
-      }
-    }
+    explicit KeyframeListener(MothershipService& owner) : owner_(owner) {}
+    void on_data_available(DataReader* /*reader*/) override { owner_.keyframes_available(); }
 
    private:
     MothershipService& owner_;
-    idl::KeyframeLimits limits_;
   };
 
   class OdometryListener : public qos::CountingReaderListener {
@@ -185,6 +192,7 @@ class MothershipService::Dds {
   };
 
   qos::Participant participant_;
+  idl::KeyframeLimits limits_;
   KeyframeListener keyframe_listener_;  // listeners outlive their readers (declared before them)
   OdometryListener odometry_listener_;
   std::unique_ptr<OwnedReader<speleo::KeyframePubSubType>> keyframes_;
@@ -206,9 +214,16 @@ MothershipService::MothershipService(const MothershipOptions& options)
   if (!export_now()) throw std::runtime_error("the first export failed");
   dds_ = std::make_unique<Dds>(*this, options_);
   product_thread_ = std::thread([this] { product_loop(); });
+  fusion_thread_ = std::thread([this] { fusion_loop(); });
 }
 
 MothershipService::~MothershipService() {
+  {
+    const std::lock_guard lock(fusion_mutex_);
+    fusion_stop_ = true;
+  }
+  fusion_wake_.notify_all();
+  if (fusion_thread_.joinable()) fusion_thread_.join();  // after its batch in flight is committed
   {
     const std::lock_guard lock(product_mutex_);
     product_stop_ = true;
@@ -218,33 +233,68 @@ MothershipService::~MothershipService() {
   dds_.reset();
 }
 
-void MothershipService::on_keyframe(const IncomingKeyframe& kf) {
-  OfferResult r = core_.offer(kf);
+void MothershipService::keyframes_available() {
   {
-    const std::lock_guard lock(mutex_);
-    ++counters_.samples;
-    switch (r.outcome) {
-      case Outcome::kFused:
-        ++counters_.fused;
-        break;
-      case Outcome::kDuplicate:
-        ++counters_.duplicates;
-        break;
-      case Outcome::kRejected:
-        ++counters_.rejected;
-        break;
-      case Outcome::kJournalFailed:
-        ++counters_.journal_failures;
-        break;
+    const std::lock_guard lock(fusion_mutex_);
+    keyframes_pending_ = true;
+  }
+  fusion_wake_.notify_one();
+}
+
+void MothershipService::fusion_loop() {
+  constexpr std::size_t kMaxBatch = 1024;  // bounds one commit's latency; the rest is taken right after
+  for (;;) {
+    {
+      std::unique_lock lock(fusion_mutex_);
+      fusion_wake_.wait(lock, [&] { return fusion_stop_ || keyframes_pending_; });
+      if (fusion_stop_) return;
+      keyframes_pending_ = false;  // a sample arriving from now on sets it again
+    }
+    for (;;) {
+      const std::vector<IncomingKeyframe> batch = dds_->take_keyframes(kMaxBatch);
+      if (batch.empty()) break;
+      on_keyframes(batch);
+      if (batch.size() < kMaxBatch) break;
     }
   }
-  if (r.outcome == Outcome::kRejected)
-    std::cerr << "speleo-mothership: rejected keyframe " << kf.sequence_number << " of robot " << kf.robot_id
-              << ": " << r.reason << std::endl;
-  if (r.outcome == Outcome::kJournalFailed)
-    std::cerr << "speleo-mothership: keyframe not fused, journal failed: " << r.reason << std::endl;
-  if (r.outcome == Outcome::kFused && options_.products.enabled)
-    queue_keyframe_product(kf, *r.mission_keyframe);
+}
+
+void MothershipService::on_keyframes(const std::vector<IncomingKeyframe>& batch) {
+  std::vector<OfferResult> results = core_.offer_batch(batch);  // one journal write + fdatasync
+  {
+    const std::lock_guard lock(mutex_);
+    ++counters_.batches;
+    counters_.largest_batch = std::max<std::uint64_t>(counters_.largest_batch, batch.size());
+    for (const OfferResult& r : results) {
+      ++counters_.samples;
+      switch (r.outcome) {
+        case Outcome::kFused:
+          ++counters_.fused;
+          break;
+        case Outcome::kDuplicate:
+          ++counters_.duplicates;
+          break;
+        case Outcome::kRejected:
+          ++counters_.rejected;
+          break;
+        case Outcome::kJournalFailed:
+          ++counters_.journal_failures;
+          break;
+      }
+    }
+  }
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    const IncomingKeyframe& kf = batch[i];
+    const OfferResult& r = results[i];
+    if (r.outcome == Outcome::kRejected)
+      std::cerr << "speleo-mothership: rejected keyframe " << kf.sequence_number << " of robot "
+                << kf.robot_id << ": " << r.reason << std::endl;
+    if (r.outcome == Outcome::kJournalFailed)
+      std::cerr << "speleo-mothership: keyframe " << kf.sequence_number << " of robot " << kf.robot_id
+                << " not fused, journal failed: " << r.reason << std::endl;
+    if (r.outcome == Outcome::kFused && options_.products.enabled)
+      queue_keyframe_product(kf, *r.mission_keyframe);
+  }
 }
 
 void MothershipService::on_odometry(std::uint32_t robot_id, std::uint64_t stamp_ns,
@@ -368,6 +418,8 @@ ServiceState MothershipService::service_state() const {
       {"duplicates", c.duplicates},
       {"rejected", c.rejected},
       {"journal_failures", c.journal_failures},
+      {"batches", c.batches},
+      {"largest_batch", c.largest_batch},
       {"odometry_samples", c.odometry_samples},
       {"products_written", c.products_written},
       {"product_chunks_written", c.product_chunks_written},

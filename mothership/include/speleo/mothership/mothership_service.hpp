@@ -13,6 +13,14 @@
 ///    fused keyframes, priority products.summary_priority, deadline stamp + products.summary_deadline_s.
 /// Products are written from their own thread (a full writer history blocks for up to 1 s; fusion never
 /// waits).
+///
+/// Fusion runs on its own thread: the keyframe reader's listener only wakes it; it takes every sample the
+/// reader holds (up to 1,024 at a time) and hands them to FusionCore::offer_batch as one batch, which
+/// journals them with one write and one fdatasync (group commit) before any of them is fused, counted,
+/// exported or offered to the relay. While a sync runs, new samples wait in the reader and make the next
+/// batch, so the batch grows with the load and the disk bounds latency, not throughput. Durability contract
+/// (fusion_core.hpp): a kill -9 loses nothing that an export or a product showed as fused; the batch in
+/// flight is re-delivered by the robots' transient-local writer history when the mothership restarts.
 
 #include <atomic>
 #include <chrono>
@@ -36,6 +44,8 @@ struct ServiceCounters {
   std::uint64_t duplicates = 0;
   std::uint64_t rejected = 0;
   std::uint64_t journal_failures = 0;
+  std::uint64_t batches = 0;        ///< group commits (offer_batch calls)
+  std::uint64_t largest_batch = 0;  ///< samples in the largest one
   std::uint64_t odometry_samples = 0;
   std::uint64_t products_written = 0;
   std::uint64_t product_chunks_written = 0;
@@ -65,7 +75,9 @@ class MothershipService {
   class Dds;  // the DDS entities (mothership_service.cpp), kept out of this header
   struct Product;
 
-  void on_keyframe(const IncomingKeyframe& kf);
+  void keyframes_available();  // the reader's listener: wake the fusion thread
+  void fusion_loop();
+  void on_keyframes(const std::vector<IncomingKeyframe>& batch);
   void on_odometry(std::uint32_t robot_id, std::uint64_t stamp_ns,
                    const Eigen::Vector3f& position_robot_frame);
   [[nodiscard]] bool export_now();
@@ -92,8 +104,14 @@ class MothershipService {
   bool product_stop_ = false;
   std::uint64_t next_product_id_ = 0;
 
+  std::mutex fusion_mutex_;
+  std::condition_variable fusion_wake_;
+  bool keyframes_pending_ = false;
+  bool fusion_stop_ = false;
+
   std::unique_ptr<Dds> dds_;
   std::thread product_thread_;
+  std::thread fusion_thread_;
 };
 
 }  // namespace speleo::mothership

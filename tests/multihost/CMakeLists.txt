@@ -1,0 +1,25 @@
+# Multi-host tests (issue 9): real processes in network namespaces (deploy/netns/speleo-netns.sh), shaped links,
+# the discovery server; each skips with a message where namespaces cannot be made (no root / CAP_NET_ADMIN).
+# test_multihost: the whole chain (label multihost); test_multihost_fault: link loss/delay and outage (labels
+# fault and multihost). Domains 120-122, one network namespace prefix per test (spl120-...).
+# (speleo-mission and the services are added after tests/: names resolve at generate time.)
+set(multihost_support multihost_lab.cpp "${CMAKE_CURRENT_SOURCE_DIR}/../integration/child_process.cpp")
+foreach(suite chain fault)
+  set(exe test_multihost_${suite})
+  add_executable(${exe} ${suite}_test.cpp ${multihost_support})
+  target_include_directories(${exe} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}" "${CMAKE_CURRENT_SOURCE_DIR}/../integration")
+  target_link_libraries(${exe} PRIVATE speleo_test_support GTest::gtest_main speleo_mothership_core speleo::gmm
+                                       speleo::io nlohmann_json::nlohmann_json speleo_warnings)
+  add_dependencies(${exe} speleo-mission speleo-link-forwarder)
+endforeach()
+# The options without a network (label multihost, runs anywhere).
+add_executable(test_multihost_options network_options_test.cpp)
+target_link_libraries(test_multihost_options PRIVATE speleo_test_support GTest::gtest_main speleo::qos speleo::mission
+                                                     speleo_warnings)
+gtest_discover_tests(test_multihost_options DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "multihost" TIMEOUT 60)
+gtest_discover_tests(test_multihost_chain DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "multihost" TIMEOUT 300)
+gtest_discover_tests(test_multihost_fault DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "fault;multihost" TIMEOUT 300)
+
+# The systemd units (deploy/systemd) through systemd-analyze verify in a scratch root; skipped without systemd.
+add_test(NAME systemd_units_verify COMMAND "${CMAKE_SOURCE_DIR}/deploy/systemd/verify-units.sh")
+set_tests_properties(systemd_units_verify PROPERTIES LABELS "multihost" SKIP_RETURN_CODE 77 TIMEOUT 60)

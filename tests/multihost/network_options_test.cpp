@@ -1,0 +1,116 @@
+/// @file network_options_test.cpp
+/// @brief The multi-host options without a network: the discovery-server option as Fast DDS QoS (a CLIENT of
+/// the server's GUID prefix and locator, the prefix checked against the schema Fast DDS documents for
+/// `fast-discovery-server -i N`), and bad `dds:` / `hosts:` fields refused naming the file and the field.
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "speleo/io/read_error.hpp"
+#include "speleo/mission/mission_options.hpp"
+#include "speleo/qos/participant_options.hpp"
+#include "test_env.hpp"
+
+namespace speleo::test {
+namespace {
+
+using eprosima::fastrtps::rtps::DiscoveryProtocol_t;
+
+TEST(DiscoveryServerOption, MakesTheParticipantAClientOfThatServer) {
+  qos::ParticipantOptions o;
+  o.transport.interface_whitelist = {"10.77.0.11"};
+  o.discovery_server = qos::parse_discovery_server("10.77.0.1:14520", 2);
+  const auto q = qos::make_participant_qos(o);
+  const auto& d = q.wire_protocol().builtin.discovery_config;
+  EXPECT_EQ(d.discoveryProtocol, DiscoveryProtocol_t::CLIENT);
+  ASSERT_EQ(d.m_DiscoveryServers.size(), 1u);
+  const auto& server = d.m_DiscoveryServers.front();
+  std::ostringstream prefix;
+  prefix << server.guidPrefix;
+  EXPECT_EQ(prefix.str(), "44.53.02.5f.45.50.52.4f.53.49.4d.41");  // Fast DDS's schema for server id 2
+  ASSERT_EQ(server.metatrafficUnicastLocatorList.size(), 1u);
+  const auto& locator = *server.metatrafficUnicastLocatorList.begin();
+  EXPECT_EQ(locator.port, 14520u);
+  EXPECT_EQ(locator.address[12], 10);
+  EXPECT_EQ(locator.address[15], 1);
+  EXPECT_TRUE(q.wire_protocol().builtin.initialPeersList.empty()) << "a client needs no initial peers";
+}
+
+TEST(DiscoveryServerOption, WithoutItDiscoveryIsSimpleThroughTheInitialPeers) {
+  const auto q = qos::make_participant_qos(qos::ParticipantOptions{});
+  EXPECT_EQ(q.wire_protocol().builtin.discovery_config.discoveryProtocol, DiscoveryProtocol_t::SIMPLE);
+  EXPECT_EQ(q.wire_protocol().builtin.initialPeersList.size(), 1u);
+}
+
+TEST(DiscoveryServerOption, BadServersAreRefusedNamingTheField) {
+  for (const char* bad :
+       {"10.77.0:11811", "host:11811", "10.77.0.1:0", "10.77.0.1:70000", "10.77.0.1:x", ""}) {
+    try {
+      (void)qos::parse_discovery_server(bad);
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("dds.discovery.server"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_EQ(qos::parse_discovery_server("10.77.0.1").port, 11811u);
+  qos::ParticipantOptions shm;
+  shm.transport.kind = qos::TransportKind::kShm;
+  shm.discovery_server = qos::parse_discovery_server("10.77.0.1:11811");
+  EXPECT_THROW(shm.validate(), std::invalid_argument);
+}
+
+std::string mission_error(const std::string& dds_and_hosts) {
+  ScratchDir dir;
+  const std::string yaml = "mission: m\n" + dds_and_hosts +
+                           "robots:\n  - {id: 1, start_transform: [0, 0, 0, 0, 0, 0],\n"
+                           "     input: {kind: flight, world: procedural, waypoints: [[0, 0, 0]]}}\n";
+  write_file(dir / "bad.yaml", yaml);
+  try {
+    (void)mission::load_mission(dir / "bad.yaml");
+  } catch (const io::ReadError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.yaml"), std::string::npos) << e.what();
+    return e.what();
+  }
+  return "";
+}
+
+TEST(MissionHosts, BadNetworkFieldsAreRefusedNamingTheField) {
+  EXPECT_NE(mission_error("dds: {domain_id: 1, discovery: {server: '10.77.0.1:99999'}}\n")
+                .find("dds.discovery.server"),
+            std::string::npos);
+  EXPECT_NE(mission_error("dds: {domain_id: 1, interfaces: [eth0]}\n").find("dds.interfaces[0]"),
+            std::string::npos);
+  EXPECT_NE(mission_error("dds: {domain_id: 1}\nhosts: {robot7: {address: 10.0.0.1}}\n").find("hosts.robot7"),
+            std::string::npos);
+  EXPECT_NE(
+      mission_error("dds: {domain_id: 1}\nhosts: {robot1: {address: 10.0.0}}\n").find("hosts.robot1.address"),
+      std::string::npos);
+  EXPECT_NE(mission_error("dds: {domain_id: 1}\nhosts: {robot1: {address: 10.0.0.1, netns: 'a b'}}\n")
+                .find("hosts.robot1.netns"),
+            std::string::npos);
+  EXPECT_NE(
+      mission_error("dds: {domain_id: 1}\nhosts: {discovery: {address: 10.0.0.1}}\n").find("hosts.discovery"),
+      std::string::npos);
+}
+
+TEST(MissionHosts, EachProcessGetsItsHostsInterfaceAndTheServer) {
+  ScratchDir dir;
+  write_file(dir / "m.yaml",
+             "mission: m\ndds: {domain_id: 3, discovery: {server: '10.77.0.1:11811'}}\n"
+             "hosts: {robot1: {address: 10.77.0.11}, relay: {address: 10.77.0.30}}\n"
+             "robots:\n  - {id: 1, start_transform: [0, 0, 0, 0, 0, 0],\n"
+             "     input: {kind: flight, world: procedural, waypoints: [[0, 0, 0]]}}\n");
+  const mission::MissionOptions m = mission::load_mission(dir / "m.yaml");
+  const std::string robot = mission::robot_config_yaml(m, 0);
+  EXPECT_NE(robot.find("10.77.0.11"), std::string::npos) << robot;
+  EXPECT_NE(robot.find("10.77.0.1:11811"), std::string::npos) << robot;
+  const std::vector<std::string> relay = mission::relay_network_args(m, "relay");
+  const std::vector<std::string> want = {
+      "--interface", "10.77.0.30", "--discovery-server", "10.77.0.1:11811", "--discovery-server-id", "0"};
+  EXPECT_EQ(relay, want);
+  EXPECT_FALSE(mission::network_of(m, "mothership").interfaces.has_value()) << "no host: the defaults";
+}
+
+}  // namespace
+}  // namespace speleo::test
