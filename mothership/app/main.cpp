@@ -1,11 +1,13 @@
 /// @file main.cpp
 /// @brief speleo-mothership: loads the config, runs the service; SIGINT/SIGTERM stop it (after a final
-/// export), SIGUSR1 asks for an export now.
+/// export), SIGUSR1 asks for an export now. --replay-export rebuilds the map from the journal and exports it
+/// once, without DDS.
 
 #include <signal.h>
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <ctime>
 #include <exception>
 #include <iostream>
@@ -26,6 +28,9 @@ int main(int argc, char** argv) {
   cli.add_option("--config", config, "Mothership config YAML (see speleo/mothership/mothership_options.hpp)");
   cli.add_option("--output", output, "Export folder (overrides the config's output_dir)");
   cli.add_flag("--check", check_only, "Validate the config and exit");
+  bool replay_export = false;
+  cli.add_flag("--replay-export", replay_export,
+               "Replay the output folder's journal, write one export from it and exit (no DDS)");
   // The dashboard (mothership/dashboard/README.md): with --config while the service runs, without it alone.
   int serve_port = -1;
   speleo::mothership::StaticServerOptions web;
@@ -64,6 +69,17 @@ int main(int argc, char** argv) {
     if (check_only) {
       std::cout << config << ": ok (" << options.robots.size() << " robots, output "
                 << options.output_dir.string() << ")\n";
+      return 0;
+    }
+    if (replay_export) {
+      const speleo::mothership::CoreSnapshot snap = speleo::mothership::export_from_journal(
+          options, static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                  std::chrono::system_clock::now().time_since_epoch())
+                                                  .count()));
+      std::cout << (options.output_dir / "journal.sgj").string() << ": " << snap.replay.records
+                << " keyframes replayed, exported into " << options.output_dir.string() << "\n";
+      if (!snap.replay.tail_problem.empty())
+        std::cerr << "speleo-mothership: " << snap.replay.tail_problem << "\n";
       return 0;
     }
     if (serve_port >= 0 && web.export_dir.empty())

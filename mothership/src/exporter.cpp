@@ -185,4 +185,12 @@ void Exporter::write_all(const CoreSnapshot& core, const ServiceState& state, do
   ++exports_;
 }
 
+CoreSnapshot export_from_journal(const MothershipOptions& options, std::uint64_t stamp_ns) {
+  const FusionCore core(options, options.output_dir / "journal.sgj");
+  CoreSnapshot snap = core.snapshot();
+  Exporter exporter(options);
+  exporter.write_all(snap, ServiceState{}, 0.0, stamp_ns);
+  return snap;
+}
+
 }  // namespace speleo::mothership

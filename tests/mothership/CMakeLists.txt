@@ -2,7 +2,8 @@
 #  - test_mothership_unit: the DDS-free core (reduction, map, journal, codec, exports, options) against
 #    closed forms, brute force and OctoMap's own reader;
 #  - test_mothership_process: real speleo-mothership processes fed by speleo-mothership-test-publisher over
-#    DDS (bad keyframes, SIGKILL and journal replay), each test in its own domain id (60-69).
+#    DDS (bad keyframes, SIGKILL and journal replay), each test in its own domain id (60-69);
+#  - test_mothership_fault (labels mothership, fault): kill -9 mid-stream and restart, a full export disk.
 find_package(octomap REQUIRED)
 find_package(CLI11 REQUIRED)
 
@@ -28,6 +29,18 @@ gtest_discover_tests(test_mothership_unit DISCOVERY_TIMEOUT 60 PROPERTIES LABELS
                                                         speleo_warnings)
   add_dependencies(test_mothership_process speleo-mothership speleo-mothership-test-publisher)
   gtest_discover_tests(test_mothership_process DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "mothership" TIMEOUT 120)
+
+  # Faults of issue 9 with real processes (kill -9 mid-stream and restart, export onto a full tmpfs): labels
+  # "fault" and "mothership", domains 100-101.
+  file(GLOB fault_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/fault/*.cpp"
+       "${CMAKE_SOURCE_DIR}/tests/integration/child_process.cpp")
+  add_executable(test_mothership_fault ${fault_srcs})
+  target_include_directories(test_mothership_fault PRIVATE "${CMAKE_SOURCE_DIR}/tests/integration")
+  target_link_libraries(test_mothership_fault PRIVATE speleo_test_support GTest::gtest_main
+                                                      nlohmann_json::nlohmann_json speleo_warnings)
+  add_dependencies(test_mothership_fault speleo-mothership speleo-mothership-test-publisher)
+  gtest_discover_tests(test_mothership_fault DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "mothership;fault"
+                       TIMEOUT 180)
 
 # The dashboard's static server and browser tests.
 add_subdirectory(dashboard)

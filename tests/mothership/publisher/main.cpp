@@ -8,8 +8,9 @@
 /// covariance, weights summing to 0.5, --over-cap-components components (over the mothership's cap), and a
 /// keyframe reusing an older sequence number (different content). Bad ones still take a new sequence number
 /// (except seq_back). `gap:N` skips N sequence numbers without writing; `seq_back` then writes the first
-/// skipped number (below the last fused one, never fused: the mothership must refuse it). Prints one JSON
-/// line with what it wrote.
+/// skipped number (below the last fused one, never fused: the mothership must refuse it). `--rate-hz R`
+/// writes R samples a second (on an absolute schedule), so a test can kill the mothership mid-stream. Prints
+/// one JSON line with what it wrote once it has written everything.
 
 #include <signal.h>
 
@@ -71,6 +72,10 @@ int main(int argc, char** argv) {
   cli.add_option("--seed", seed);
   cli.add_option("--hold-s", hold_s);
   cli.add_option("--wait-s", wait_s, "wait this long for a matched reader before writing");
+  double rate_hz = 0.0;
+  cli.add_option("--rate-hz", rate_hz, "write at this rate (absolute schedule; 0: as fast as possible)");
+  bool no_wait = false;
+  cli.add_flag("--no-wait", no_wait, "start writing at once, matched reader or not");
   CLI11_PARSE(cli, argc, argv);
 
   sigset_t stop;
@@ -86,8 +91,11 @@ int main(int argc, char** argv) {
   speleo::qos::Participant participant(po);
   speleo::qos::TopicWriter<speleo::Keyframe, speleo::KeyframePubSubType> writer(participant,
                                                                                 speleo::idl::kKeyframes);
-  (void)writer.listener().wait_for([](const speleo::qos::WriterEvents& e) { return e.matched_readers > 0; },
-                                   std::chrono::milliseconds(static_cast<int>(wait_s * 1000)));
+  if (!no_wait) {
+    (void)writer.listener().wait_for([](const speleo::qos::WriterEvents& e) { return e.matched_readers > 0; },
+                                     std::chrono::milliseconds(static_cast<int>(wait_s * 1000)));
+  }
+  const auto start = std::chrono::steady_clock::now();
 
   std::uint64_t seq = 0, written = 0, failures = 0;
   std::vector<std::uint64_t> skipped;
@@ -122,6 +130,11 @@ int main(int argc, char** argv) {
         return 2;
       }
       if (kind != "seq_back") ++seq;
+      if (rate_hz > 0.0) {
+        std::this_thread::sleep_until(
+            start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                        std::chrono::duration<double>(static_cast<double>(written + failures) / rate_hz)));
+      }
       if (writer.write(msg)) {
         ++written;
       } else {

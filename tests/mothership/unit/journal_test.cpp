@@ -3,6 +3,8 @@
 /// its rebuild from the journal.
 
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/resource.h>
 
 #include <filesystem>
 #include <random>
@@ -197,6 +199,80 @@ TEST(FusionCoreTest, RestartRebuildsTheSameMapAndRecognisesRedeliveries) {
   }
   EXPECT_EQ(again.snapshot().map.digest(), digest);
   EXPECT_EQ(again.offer(incoming(1, 5, 99)).outcome, Outcome::kFused);
+}
+
+/// The samples of DecisionsAndCounters in one list: fused, twins, a re-delivery, a gap, a step back, an
+/// unknown robot, a refused message, and a twin inside the list itself.
+std::vector<IncomingKeyframe> mixed_samples() {
+  std::vector<IncomingKeyframe> v = {incoming(1, 0, 1), incoming(1, 1, 2), incoming(1, 1, 2),
+                                     incoming(1, 0, 3), incoming(1, 5, 4), incoming(1, 3, 5),
+                                     incoming(7, 0, 6), incoming(2, 0, 7), incoming(2, 0, 8),
+                                     incoming(2, 1, 9), incoming(2, 1, 9)};
+  v[7].keyframe.reset();
+  v[7].rejection = "non_finite";
+  return v;
+}
+
+TEST(FusionCoreTest, GroupCommitDecidesAsOneAtATimeWithOneSync) {
+  // Oracle: the same samples offered one at a time to a second core.
+  test::ScratchDir dir;
+  std::filesystem::create_directories(dir / "a");
+  std::filesystem::create_directories(dir / "b");
+  const std::vector<IncomingKeyframe> samples = mixed_samples();
+  FusionCore batched(two_robots(dir / "a"), dir / "a" / "journal.sgj");
+  FusionCore single(two_robots(dir / "b"), dir / "b" / "journal.sgj");
+  const std::vector<OfferResult> got = batched.offer_batch(samples);
+  ASSERT_EQ(got.size(), samples.size());
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const OfferResult want = single.offer(samples[i]);
+    EXPECT_EQ(got[i].outcome, want.outcome) << "sample " << i;
+    EXPECT_EQ(got[i].reason, want.reason) << "sample " << i;
+  }
+  EXPECT_EQ(batched.journal_syncs(), 1u);  // one fdatasync for the batch
+  EXPECT_EQ(single.journal_syncs(), 5u);   // one per fused sample
+  const CoreSnapshot a = batched.snapshot(), b = single.snapshot();
+  EXPECT_EQ(a.map.digest(), b.map.digest());
+  EXPECT_EQ(a.journal_bytes, b.journal_bytes);
+  EXPECT_EQ(test::read_file(dir / "a" / "journal.sgj"), test::read_file(dir / "b" / "journal.sgj"));
+  for (const auto& [id, c] : b.robots) {
+    const RobotCounters& ca = a.robots.at(id);
+    EXPECT_EQ(ca.received, c.received) << id;
+    EXPECT_EQ(ca.fused, c.fused) << id;
+    EXPECT_EQ(ca.duplicates, c.duplicates) << id;
+    EXPECT_EQ(ca.rejected_by_reason, c.rejected_by_reason) << id;
+    EXPECT_EQ(ca.bytes_received, c.bytes_received) << id;
+  }
+}
+
+TEST(FusionCoreTest, AFailedGroupCommitFusesNothingOfItsBatchAndLeavesNoRecord) {
+  test::ScratchDir dir;
+  FusionCore core(two_robots(dir.path()), dir / "journal.sgj");
+  ASSERT_EQ(core.offer(incoming(1, 0, 1)).outcome, Outcome::kFused);
+  const std::uint64_t digest = core.snapshot().map.digest();
+  const auto size = std::filesystem::file_size(dir / "journal.sgj");
+  // A file size limit just past the journal makes the batch's write fail part-way (EFBIG, SIGXFSZ ignored).
+  const std::vector<IncomingKeyframe> batch = {incoming(1, 1, 2), incoming(2, 0, 3), incoming(1, 2, 4)};
+  rlimit old{};
+  ASSERT_EQ(getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto previous = signal(SIGXFSZ, SIG_IGN);
+  rlimit small = old;
+  small.rlim_cur = size + 1000;  // less than one record (40 K + 28 + 36 bytes with K = 20)
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &small), 0);
+  const std::vector<OfferResult> failed = core.offer_batch(batch);
+  ASSERT_EQ(setrlimit(RLIMIT_FSIZE, &old), 0);
+  signal(SIGXFSZ, previous);
+  for (const OfferResult& r : failed) {
+    EXPECT_EQ(r.outcome, Outcome::kJournalFailed);
+    EXPECT_NE(r.reason.find("journal.sgj: append"), std::string::npos) << r.reason;
+  }
+  EXPECT_EQ(std::filesystem::file_size(dir / "journal.sgj"), size);  // the partial write was cut off
+  EXPECT_EQ(core.snapshot().map.digest(), digest);
+  EXPECT_EQ(core.snapshot().robots.at(1).rejected_by_reason.at("journal_failed"), 2u);
+  // The same samples again (as a restart's re-delivery would bring them): none was marked fused.
+  for (const OfferResult& r : core.offer_batch(batch)) EXPECT_EQ(r.outcome, Outcome::kFused) << r.reason;
+  FusionCore again(two_robots(dir.path()), dir / "journal.sgj");
+  EXPECT_EQ(again.replay_report().records, 4u);
+  EXPECT_EQ(again.snapshot().map.digest(), core.snapshot().map.digest());
 }
 
 }  // namespace

@@ -60,4 +60,11 @@ class Exporter {
   std::uint64_t exports_ = 0;
 };
 
+/// Rebuilds the map from `options.output_dir/journal.sgj` exactly as a restarted service does and writes one
+/// export from it into output_dir, without DDS (speleo-mothership --replay-export): the map files of an
+/// export depend only on the journal's records, so an export of a journal prefix equals, byte for byte, the
+/// service's export taken when its journal was that long. Returns the exported snapshot.
+/// @throws std::runtime_error naming the file when the journal cannot be read or a file cannot be written.
+CoreSnapshot export_from_journal(const MothershipOptions& options, std::uint64_t stamp_ns);
+
 }  // namespace speleo::mothership
