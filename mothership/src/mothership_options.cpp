@@ -4,6 +4,7 @@
 #include "speleo/mothership/mothership_options.hpp"
 
 #include <cmath>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -112,7 +113,7 @@ MothershipOptions load_mothership_options(const std::filesystem::path& path) {
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"mission", "mothership", "output_dir", "robots", "keyframes", "reduction", "exports", "journal",
-            "products", "dds"});
+            "products", "dds", "method", "baseline"});
   MothershipOptions o;
   o.mission = top.text("mission", o.mission);
   const Fields ms = top.child("mothership");
@@ -134,6 +135,13 @@ MothershipOptions load_mothership_options(const std::filesystem::path& path) {
   o.journal.fsync = j.boolean("fsync", o.journal.fsync);
   read_products(top.child("products"), o.products);
   read_dds(top.child("dds"), o.dds);
+  const std::string method = top.text("method", "gmm");
+  const std::optional<baselines::MapMethod> m = baselines::parse_map_method(method);
+  if (!m) top.fail("method", "expected gmm, og or om, got '" + method + "'");
+  o.method = *m;
+  const Fields bl = top.child("baseline");
+  bl.only({"resolution"});
+  o.baseline_resolution = bl.number("resolution", o.baseline_resolution, 0.01, 10.0);
   try {
     o.validate();
   } catch (const std::invalid_argument& e) {

@@ -12,6 +12,7 @@
 #include "speleo/idl/keyframe_message.hpp"
 #include "speleo/idl/speleoPubSubTypes.h"
 #include "speleo/idl/topics.hpp"
+#include "speleo/mothership/baseline_receiver.hpp"
 #include "speleo/mothership/map_codec.hpp"
 #include "speleo/qos/participant.hpp"
 #include "speleo/qos/topic_endpoints.hpp"
@@ -96,14 +97,24 @@ class MothershipService::Dds {
       products_ = std::make_unique<qos::TopicWriter<speleo::MapProduct, speleo::MapProductPubSubType>>(
           participant_, idl::kMapProducts);
     }
+    if (o.method != baselines::MapMethod::kGmm) {
+      baseline_ = std::make_unique<BaselineReceiver>(
+          participant_, o.method, o.baseline_resolution,
+          [&owner](bool om, std::uint32_t robot, std::uint64_t seq, std::vector<std::uint8_t> payload) {
+            owner.queue_baseline_product(om, robot, seq, std::move(payload));
+          });
+    }
   }
   ~Dds() {
+    baseline_.reset();
     products_.reset();
     odometry_.reset();
     keyframes_.reset();
   }
 
   [[nodiscard]] bool write(const speleo::MapProduct& p) { return products_ && products_->write(p); }
+  /// method og / om: the baseline change sets' receiver; null for gmm.
+  [[nodiscard]] const BaselineReceiver* baseline() const { return baseline_.get(); }
   /// Takes up to @p max keyframe samples from the reader (all there are, usually), each checked by
   /// idl::from_message.
   [[nodiscard]] std::vector<IncomingKeyframe> take_keyframes(std::size_t max) {
@@ -198,6 +209,7 @@ class MothershipService::Dds {
   std::unique_ptr<OwnedReader<speleo::KeyframePubSubType>> keyframes_;
   std::unique_ptr<OwnedReader<speleo::OdometryPubSubType>> odometry_;
   std::unique_ptr<qos::TopicWriter<speleo::MapProduct, speleo::MapProductPubSubType>> products_;
+  std::unique_ptr<BaselineReceiver> baseline_;
 };
 
 MothershipService::MothershipService(const MothershipOptions& options)
@@ -375,6 +387,39 @@ void MothershipService::queue_summary_product(const CoreSnapshot& snapshot) {
   product_wake_.notify_one();
 }
 
+void MothershipService::queue_baseline_product(bool octomap, std::uint32_t robot_id, std::uint64_t sequence,
+                                               std::vector<std::uint8_t> payload) {
+  if (!options_.products.enabled || payload.empty()) return;
+  const std::size_t chunk = speleo::MAX_PRODUCT_CHUNK_BYTES;
+  const std::size_t count = (payload.size() + chunk - 1) / chunk;
+  auto product = std::make_unique<Product>();
+  const std::uint64_t stamp = now_ns();
+  for (std::size_t i = 0; i < count; ++i) {
+    speleo::MapProduct p;
+    p.source_id(options_.mothership_id);
+    p.data_class(octomap ? speleo::DATA_OCTOMAP_CHANGES : speleo::DATA_OG_CHANGES);
+    p.robot_id(robot_id);
+    p.robot_sequence(sequence);
+    p.stamp_ns(stamp);
+    p.priority(options_.products.keyframe_priority);
+    p.deadline_ns(stamp + seconds_ns(options_.products.keyframe_deadline_s));
+    p.chunk_index(static_cast<std::uint32_t>(i));
+    p.chunk_count(static_cast<std::uint32_t>(count));
+    p.total_bytes(payload.size());
+    const std::size_t begin = i * chunk, end = std::min(payload.size(), begin + chunk);
+    p.payload(std::vector<std::uint8_t>(payload.begin() + static_cast<std::ptrdiff_t>(begin),
+                                        payload.begin() + static_cast<std::ptrdiff_t>(end)));
+    product->chunks.push_back(std::move(p));
+  }
+  {
+    const std::lock_guard lock(product_mutex_);
+    for (auto& c : product->chunks) c.product_id(next_product_id_);
+    ++next_product_id_;
+    products_.push_back(std::move(product));
+  }
+  product_wake_.notify_one();
+}
+
 void MothershipService::product_loop() {
   for (;;) {
     std::unique_ptr<Product> product;
@@ -428,6 +473,7 @@ ServiceState MothershipService::service_state() const {
       {"export_failures", c.export_failures},
       {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count()}};
   if (dds_) s.extra["dds"] = dds_->events();
+  if (dds_ && dds_->baseline()) s.extra["baseline"] = dds_->baseline()->summary_json();
   return s;
 }
 
@@ -436,6 +482,7 @@ bool MothershipService::export_now() {
   const double t_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
   try {
     exporter_.write_all(snap, service_state(), t_s, now_ns());
+    if (dds_ && dds_->baseline()) dds_->baseline()->export_to(options_.output_dir);
   } catch (const std::exception& e) {
     std::cerr << "speleo-mothership: export failed: " << e.what() << std::endl;
     const std::lock_guard lock(mutex_);

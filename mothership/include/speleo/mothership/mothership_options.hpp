@@ -17,6 +17,8 @@
 /// journal: {fsync: true}
 /// products: {enabled: true, keyframe_priority: 1, keyframe_deadline_s: 600,
 ///            summary_period_s: 60, summary_priority: 2, summary_deadline_s: 3600}
+/// method: gmm                             # gmm | og | om: og / om fuse the robots' baseline change sets
+/// baseline: {resolution: 0.1}               # og / om voxel edge, metres (as the robots')
 /// dds: {domain_id: 0, transport: udp}     # + interfaces, initial_peers, discovery: {server: "ADDR:PORT"}
 /// ```
 
@@ -25,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "speleo/baselines/map_method.hpp"
 #include "speleo/geometry/pose.hpp"
 #include "speleo/io/dds_network_fields.hpp"
 
@@ -97,6 +100,8 @@ struct MothershipOptions {
   JournalOptions journal;
   ProductOptions products;
   DdsSettings dds;
+  baselines::MapMethod method = baselines::MapMethod::kGmm;  ///< `method:`
+  double baseline_resolution = 0.1;                          ///< `baseline: {resolution}`
 
   /// The known robot @p id, or nullptr.
   [[nodiscard]] const KnownRobot* robot(std::uint32_t id) const;

@@ -83,6 +83,10 @@ class MothershipService {
   [[nodiscard]] bool export_now();
   void queue_keyframe_product(const IncomingKeyframe& kf, const gmm::KeyframeGmm& mission);
   void queue_summary_product(const CoreSnapshot& snapshot);
+  /// method og / om: one baseline change set (or OG chunk) for the relay, with the keyframes' priority and
+  /// deadline (baseline_receiver.hpp).
+  void queue_baseline_product(bool octomap, std::uint32_t robot_id, std::uint64_t sequence,
+                              std::vector<std::uint8_t> payload);
   void product_loop();
   [[nodiscard]] ServiceState service_state() const;
 
