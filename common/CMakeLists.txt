@@ -70,3 +70,6 @@ endif()
 
 # Planning (§2.2): motion primitives, collision checks, CSQMI information reward, MCTS, inter-robot checks.
 speleo_module(planning DEPS speleo::occupancy speleo::sensors speleo::geometry)
+
+# Exploration harness (issue 8, item 5): the DDS-free N-robot team with link models, coverage, statistics.
+speleo_module(explore DEPS speleo::planning speleo::sim speleo::gmm speleo::baselines speleo::occupancy)

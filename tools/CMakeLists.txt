@@ -9,7 +9,7 @@ file(GLOB bench_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_bench
 add_executable(speleo-bench ${bench_srcs})
 # speleo::mission is deploy/mission's DDS-free mission-file parser (evaluate --mission reads the same file).
 target_link_libraries(speleo-bench PRIVATE speleo::io speleo::io_pcl speleo::gmm speleo::sensors speleo::baselines
-                                           speleo::sim speleo::mission CLI11::CLI11 speleo_warnings)
+                                           speleo::sim speleo::mission speleo::explore CLI11::CLI11 speleo_warnings)
 
 file(GLOB sim_cli_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_sim/*.cpp")
 if(sim_cli_srcs)

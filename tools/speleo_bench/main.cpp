@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "evaluate_bench.hpp"
+#include "explore_bench.hpp"
 #include "gmm_bench.hpp"
 #include "mission_evaluate.hpp"
 
@@ -51,9 +52,34 @@ int main(int argc, char** argv) {
       ->expected(0, -1);
   evaluate_cmd->add_option("--output", evaluate.output, "results folder")->required();
   evaluate_cmd->add_flag("--quiet", evaluate.quiet, "no progress bar");
+  speleo::bench::ExploreBenchOptions explore;
+  auto* explore_cmd = app.add_subcommand(
+      "explore", "exploring teams, GMM vs OG map sharing under link budgets: coverage and time to 25-85 %");
+  explore_cmd->add_option("--robots", explore.robots, "robots per team")->check(CLI::Range(1, 16));
+  explore_cmd->add_option("--method", explore.methods, "gmm, og (comma list)")
+      ->delimiter(',')
+      ->expected(1, -1);
+  explore_cmd->add_option("--rate", explore.rates, "per-robot link, Mbit/s or unlimited (comma list)")
+      ->delimiter(',')
+      ->expected(1, -1);
+  explore_cmd->add_option("--trials", explore.trials, "trials per method and rate")
+      ->check(CLI::Range(1, 10000));
+  explore_cmd->add_option("--duration", explore.duration_s, "seconds per trial")->check(CLI::Range(1.0, 1e5));
+  explore_cmd->add_option("--mode", explore.mode, "fast (here); dds and tc: speleo-mission");
+  explore_cmd->add_option("--seed", explore.seed, "trial k uses seed + k");
+  explore_cmd->add_option("--world", explore.world, "world spec (procedural:..., .world, mesh)");
+  explore_cmd->add_option("--budget", explore.budget, "MCTS iterations per planning cycle")
+      ->check(CLI::Range(1, 100000));
+  explore_cmd->add_option("--frame-rate", explore.frame_rate_hz, "depth frames per second per robot")
+      ->check(CLI::Range(0.1, 10.0));
+  explore_cmd->add_option("--truth-resolution", explore.truth_resolution_m, "coverage voxels, m")
+      ->check(CLI::Range(0.05, 2.0));
+  explore_cmd->add_option("--output", explore.output, "results folder")->required();
+  explore_cmd->add_flag("--quiet", explore.quiet, "no progress bar");
   CLI11_PARSE(app, argc, argv);
   try {
     if (gmm_cmd->parsed()) return speleo::bench::run_gmm_bench(gmm);
+    if (explore_cmd->parsed()) return speleo::bench::run_explore_bench(explore);
     if (evaluate_cmd->parsed() && mission_opt->count() > 0) {
       mission.output = evaluate.output;
       mission.seed = evaluate.seed;

@@ -20,6 +20,23 @@ Explorer::Explorer(const FlatState& start, const ExplorerOptions& options)
   stopping_ = planner_.library().stopping(primitive_.end());
 }
 
+bool Explorer::vertical_known(const occupancy::OccupancyGrid& grid, const MotionPrimitive& primitive) const {
+  const double reach = options_.planner.collision.radius + grid.resolution();
+  const int steps = static_cast<int>(std::ceil(reach / grid.resolution()));
+  for (const FlatState& s : primitive.samples()) {
+    const double vz = s.velocity.z();
+    if (std::abs(vz) <= 0.01) continue;
+    const double dir = vz > 0.0 ? 1.0 : -1.0;
+    for (int k = 1; k <= steps; ++k) {
+      const Eigen::Vector3d q =
+          s.position + Eigen::Vector3d(0, 0, dir * std::min(reach, k * grid.resolution()));
+      const auto index = grid.index_of(q);
+      if (!index || grid.occupancy(*index) == occupancy::Occupancy::unknown) return false;
+    }
+  }
+  return true;
+}
+
 FlatState Explorer::committed_state(double t) const {
   double dt = t - primitive_.start().time;
   if (dt <= primitive_.duration()) return primitive_.state_at(std::max(0.0, dt));
@@ -38,9 +55,14 @@ const ExplorerCycle& Explorer::replan(const occupancy::OccupancyGrid& grid,
   current.time = time_;
   InterRobotChecker checker(options_.inter_robot, options_.rank, current.position, peers);
   FirstDepthFilter filter;
-  if (checker.active_peers() > 0) {
-    filter = [&checker](const MotionPrimitive& p, const MotionPrimitive& s) {
-      return checker.candidate_free(p, s);
+  const bool inter = checker.active_peers() > 0;
+  if (inter || options_.known_vertical_motion) {
+    filter = [&](const MotionPrimitive& p, const MotionPrimitive& s) {
+      if (options_.known_vertical_motion && !(vertical_known(grid, p) && vertical_known(grid, s))) {
+        ++stats_.vertical_rejected;
+        return false;
+      }
+      return !inter || checker.candidate_free(p, s);
     };
   }
   cycle_ = ExplorerCycle{};

@@ -34,6 +34,12 @@ struct ExplorerOptions {
   PlannerOptions planner;  ///< planner.budget is the iterations per cycle
   InterRobotOptions inter_robot;
   RobotRank rank;  ///< this robot's priority and id (lower first)
+  /// Refuse first-depth candidates that climb or descend into space the robot's grid has never seen:
+  /// for every sampled state moving vertically (|vz| > 1 cm/s), the voxels straight above (climbing) or
+  /// below (descending) it, out to the collision radius plus one voxel, must not be unknown. A forward
+  /// camera never sees straight up or down, so without this the `free` unknown policy lets a robot sink
+  /// into a floor it never saw (it did, in the first harness trials).
+  bool known_vertical_motion = true;
   /// @throws std::invalid_argument naming the first bad field.
   void validate() const;
 };
@@ -52,6 +58,7 @@ struct ExplorerStats {
   std::size_t adopted = 0;
   std::size_t fallbacks = 0;             ///< cycles without a safe plan (committed motion kept)
   std::size_t inter_robot_rejected = 0;  ///< first-depth candidates the inter-robot check refused
+  std::size_t vertical_rejected = 0;     ///< first-depth candidates moving vertically into unknown space
   double distance_m = 0.0;               ///< path length flown (sum over advance() steps)
 };
 
@@ -85,6 +92,9 @@ class Explorer {
  private:
   /// The committed motion's state at team time @p t (hover after its end).
   [[nodiscard]] FlatState committed_state(double t) const;
+  /// The known_vertical_motion rule for one primitive (see ExplorerOptions).
+  [[nodiscard]] bool vertical_known(const occupancy::OccupancyGrid& grid,
+                                    const MotionPrimitive& primitive) const;
 
   ExplorerOptions options_;
   MctsPlanner planner_;

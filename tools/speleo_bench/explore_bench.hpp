@@ -1,0 +1,37 @@
+#pragma once
+/// @file explore_bench.hpp
+/// @brief `speleo-bench explore`: the exploration experiments of issue 8 (item 5). `--mode fast` runs the
+/// DDS-free discrete-event team (speleo/explore/exploration_team.hpp) for every method x rate x trial and
+/// writes, into --output: time_to_coverage.json ({"<method>": {"<rate Mbit/s | unlimited>": {"25":
+/// {"mean": s, "ci95": s}, "50", "75", "85"}}}; ci95 null for a single trial), summary.json (options,
+/// how many trials reached each level, per-trial collisions, bytes, plans, CPU time), trials/*.csv (the
+/// coverage curve and each robot's bytes sent and received), plots/*.png. `--mode dds|tc` are run by
+/// speleo-mission (real robot processes); this command says so and exits 2.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace speleo::bench {
+
+struct ExploreBenchOptions {
+  std::size_t robots = 2;
+  std::vector<std::string> methods = {"gmm", "og"};
+  std::vector<std::string> rates = {"0.25", "0.1", "unlimited"};  ///< Mbit/s per robot, or unlimited
+  int trials = 40;
+  double duration_s = 700.0;
+  std::string mode = "fast";
+  std::uint64_t seed = 1;  ///< trial k uses seed + k
+  std::string world = "procedural:seed=7,length=150,branches=2,chambers=1";
+  std::size_t budget = 40;           ///< MCTS iterations per planning cycle
+  double frame_rate_hz = 2.0;        ///< depth frames per robot
+  double truth_resolution_m = 0.25;  ///< ground-truth voxels for coverage
+  std::filesystem::path output;
+  bool quiet = false;
+};
+
+/// Runs the sweep; returns the process exit code (2: bad option or a mode this command does not run).
+[[nodiscard]] int run_explore_bench(const ExploreBenchOptions& options);
+
+}  // namespace speleo::bench
