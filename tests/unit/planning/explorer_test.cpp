@@ -120,6 +120,25 @@ TEST(Explorer, LowerRankedRobotKeepsClearOfAParkedHigherRankedPeer) {
   EXPECT_EQ(explorer.stats().inter_robot_rejected, conflicts);
 }
 
+TEST(Explorer, NeverDescendsIntoSpaceItHasNotSeen) {
+  // Known free everywhere in the room except below z = -0.55 (never seen): the column a descent would
+  // need (radius 0.5 m + one voxel) reaches into it from the start height, so no state may move down.
+  occupancy::OccupancyGrid grid = test::make_grid({80, 80, 40}, 0.1);
+  test::fill(grid, grid.clamp_max_log_odds(), [](const Eigen::Vector3d&) { return true; });
+  test::fill(grid, grid.clamp_min_log_odds(), [](const Eigen::Vector3d& c) {
+    return std::abs(c.x()) < 3.5 && std::abs(c.y()) < 3.5 && std::abs(c.z()) < 1.9;
+  });
+  test::fill(grid, 0.0f, [](const Eigen::Vector3d& c) { return c.z() < -0.55; });
+  Explorer explorer(FlatState{}, small_budget());
+  for (int step = 0; step < 100; ++step) {
+    if (explorer.replan_due()) (void)explorer.replan(grid, {}, 21 + step);
+    const FlatState& s = explorer.advance(0.1);
+    ASSERT_GE(s.velocity.z(), -0.01) << "t " << explorer.time();
+    ASSERT_GE(s.position.z(), -1e-9);
+  }
+  EXPECT_GT(explorer.stats().vertical_rejected, 0u);  // descending actions were candidates, and refused
+}
+
 TEST(Explorer, RejectsBadInput) {
   FlatState bad;
   bad.position.x() = std::nan("");

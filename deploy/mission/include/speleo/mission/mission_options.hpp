@@ -18,6 +18,8 @@
 
 /// link_budget: {bytes_per_period: 3125, period_ms: 100}   # each robot's map traffic; omit for none
 /// gmm: {components: 100, max_iterations: 30}    # K
+/// method: gmm                                   # gmm | og | om: the map robots build and share
+/// baseline: {resolution: 0.1}                   # og / om voxel edge, metres (robots and mothership)
 /// keyframes: {lambda: 0.6}
 /// grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10, record_own_only: false}
 /// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10, noise: true}
@@ -38,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "speleo/baselines/map_method.hpp"
 #include "speleo/io/dds_network_fields.hpp"
 
 namespace speleo::mission {
@@ -114,6 +117,8 @@ struct MissionOptions {
   std::array<double, 3> grid_size_m = {40.0, 40.0, 12.0};
   double grid_resolution = 0.2;
   double grid_max_range = 10.0;
+  baselines::MapMethod method = baselines::MapMethod::kGmm;  ///< `method:`
+  double baseline_resolution = 0.1;                          ///< `baseline: {resolution}`
   bool record_own_only = false;
   int camera_width = 320;
   int camera_height = 240;
