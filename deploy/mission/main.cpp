@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   std::uint32_t domain = 0;
   std::string transport;
   bool own_only = false;
+  std::string method;
   std::string robot_bin = SPELEO_ROBOT_EXECUTABLE;
 
   CLI::App* run_cmd =
@@ -50,6 +51,8 @@ int main(int argc, char** argv) {
                                    ->check(CLI::IsMember({"udp", "shm"}));
   CLI::Option* own_opt =
       run_cmd->add_flag("--record-own-only", own_only, "Also write grid_own.bin per robot");
+  CLI::Option* method_opt = run_cmd->add_option("--method", method, "Override method (gmm, og, om)")
+                                ->check(CLI::IsMember({"gmm", "og", "om"}));
   run_cmd->add_option("--robot-bin", robot_bin, "speleo-robot executable")->capture_default_str();
 
   CLI::App* check_cmd = cli.add_subcommand("check", "Validate MISSION.yaml and exit");
@@ -62,7 +65,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(cli, argc, argv);
 
   try {
-    const speleo::mission::MissionOptions mission = speleo::mission::load_mission(mission_file);
+    speleo::mission::MissionOptions mission = speleo::mission::load_mission(mission_file);
+    if (*method_opt) mission.method = *speleo::baselines::parse_map_method(method);
     if (*check_cmd) {
       std::cout << mission_file << ": ok (" << mission.robots.size() << " robots)\n";
       return 0;

@@ -98,7 +98,8 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"mission", "duration_s", "stop_when_settled", "stop_timeout_s", "world", "skip_missing", "dds",
-            "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership", "relay", "hosts"});
+            "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership", "relay", "hosts",
+            "method", "baseline"});
   MissionOptions m;
   m.file = path;
   m.relay = top.has("relay");
@@ -144,6 +145,14 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   double cells = 1.0;
   for (double s : m.grid_size_m) cells *= std::ceil(s / m.grid_resolution);
   if (cells > 64e6) grid.fail("resolution", "the grid would hold more than 64 million voxels");
+
+  const std::string method = top.text("method", "gmm");
+  const std::optional<baselines::MapMethod> mm = baselines::parse_map_method(method);
+  if (!mm) top.fail("method", "expected gmm, og or om, got '" + method + "'");
+  m.method = *mm;
+  const Fields baseline = top.child("baseline");
+  baseline.only({"resolution"});
+  m.baseline_resolution = baseline.number("resolution", m.baseline_resolution, 0.01, 10.0);
 
   const Fields cam = top.child("camera");
   cam.only({"width", "height", "min_range", "max_range", "noise"});
@@ -254,6 +263,8 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   root["grid"]["resolution"] = m.grid_resolution;
   root["grid"]["max_range"] = m.grid_max_range;
   root["grid"]["record_own_only"] = m.record_own_only;
+  root["method"] = std::string(baselines::to_string(m.method));
+  root["baseline"]["resolution"] = m.baseline_resolution;
   root["dds"]["domain_id"] = m.domain_id;
   root["dds"]["transport"] = m.transport;
   io::yaml::write_dds_network(network_of(m, "robot" + std::to_string(r.id)), root["dds"]);
@@ -292,6 +303,8 @@ std::string mothership_config_yaml(const MissionOptions& m, const std::filesyste
   root["exports"]["octomap_resolution"] = mo.octomap_resolution;
   root["exports"]["ply_points"] = mo.ply_points;
   root["exports"]["max_range"] = m.grid_max_range;
+  root["method"] = std::string(baselines::to_string(m.method));
+  root["baseline"]["resolution"] = m.baseline_resolution;
   root["products"]["keyframe_priority"] = mo.keyframe_priority;
   root["products"]["keyframe_deadline_s"] = mo.keyframe_deadline_s;
   root["products"]["summary_period_s"] = mo.summary_period_s;
