@@ -2,7 +2,7 @@
 # loopback with Fast DDS's built-in plugins and a PKI made by deploy/security/make-mission-pki.sh; domains
 # 130-136.
 find_package(CLI11 REQUIRED)
-find_program(OPENSSL_PROGRAM openssl)
+find_package(yaml-cpp REQUIRED)
 add_executable(speleo-security-probe "${CMAKE_CURRENT_SOURCE_DIR}/probe/main.cpp")
 target_link_libraries(speleo-security-probe PRIVATE speleo::idl speleo::qos nlohmann_json::nlohmann_json
                                                     CLI11::CLI11 speleo_warnings)
@@ -10,7 +10,7 @@ target_link_libraries(speleo-security-probe PRIVATE speleo::idl speleo::qos nloh
 add_executable(test_security "${CMAKE_CURRENT_SOURCE_DIR}/security_test.cpp"
                              "${CMAKE_SOURCE_DIR}/tests/integration/child_process.cpp")
 target_include_directories(test_security PRIVATE "${CMAKE_SOURCE_DIR}/tests/integration")
-target_link_libraries(test_security PRIVATE speleo_test_support GTest::gtest_main speleo::qos
-                                            nlohmann_json::nlohmann_json speleo_warnings)
+target_link_libraries(test_security PRIVATE speleo_test_support GTest::gtest_main speleo::qos speleo::io
+                                            yaml-cpp nlohmann_json::nlohmann_json speleo_warnings)
 add_dependencies(test_security speleo-security-probe)
 gtest_discover_tests(test_security DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "security" TIMEOUT 90)

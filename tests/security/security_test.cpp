@@ -15,6 +15,7 @@
 
 #include "child_process.hpp"
 #include "speleo/qos/participant_options.hpp"
+#include "speleo/qos/security_yaml.hpp"
 #include "test_env.hpp"
 
 namespace {
@@ -194,6 +195,46 @@ TEST(SecurityOptions, NamesTheMissingFile) {
   o.identity.clear();
   EXPECT_THROW(o.validate(), std::invalid_argument);
   EXPECT_NO_THROW(speleo::qos::SecurityOptions{}.validate());  // disabled: nothing to check
+}
+
+}  // namespace
+
+namespace {
+
+speleo::qos::SecurityOptions read_yaml(const std::filesystem::path& file, const std::string& text) {
+  speleo::test::write_file(file, text);
+  const YAML::Node root = YAML::LoadFile(file.string());
+  const speleo::io::yaml::Fields dds(file, root["dds"], "dds");
+  return speleo::qos::read_security(dds.child("security"), "robot_4");
+}
+
+TEST(SecurityYaml, ReadsRelativeFolderAndDefaultIdentity) {
+  ScratchDir dir;
+  const auto script = (speleo::test::source_dir() / "deploy/security/make-mission-pki.sh").string();
+  ASSERT_EQ(speleo::test::run_command({script, (dir.path() / "pki").string(), "robot_4", "relay"}).exit_code,
+            0);
+  const auto o = read_yaml(dir / "robot.yaml", "dds: {security: {enabled: true, folder: pki}}\n");
+  EXPECT_TRUE(o.enabled);
+  EXPECT_EQ(o.identity, "robot_4");
+  EXPECT_EQ(o.folder, (dir.path() / "pki").lexically_normal());
+  EXPECT_EQ(
+      read_yaml(dir / "r.yaml", "dds: {security: {enabled: true, folder: pki, identity: relay}}\n").identity,
+      "relay");
+  EXPECT_FALSE(read_yaml(dir / "off.yaml", "dds: {domain_id: 3}\n").enabled);
+  const auto fails = [&](const std::string& text, const std::string& needle) {
+    try {
+      (void)read_yaml(dir / "bad.yaml", text);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const speleo::io::ReadError& e) {
+      EXPECT_NE(std::string(e.what()).find(needle), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("bad.yaml"), std::string::npos) << e.what();
+    }
+  };
+  fails("dds: {security: {enabled: true}}\n", "dds.security.folder: missing");
+  fails("dds: {security: {enabled: true, folder: nowhere}}\n", "identity_ca file");
+  fails("dds: {security: {enabled: true, folder: pki, identity: robot_9}}\n", "robot_9/cert.pem is missing");
+  fails("dds: {security: {enabled: yes please}}\n", "dds.security.enabled");
+  fails("dds: {security: {enabled: true, folder: pki, key: x}}\n", "dds.security.key: unknown field");
 }
 
 }  // namespace
