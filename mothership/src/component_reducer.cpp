@@ -106,6 +106,17 @@ void ComponentReducer::prefetch(const Eigen::Vector3f& mean) const {
   for (const std::uint64_t key : nearest_cells(mean)) __builtin_prefetch(&slots_[mix(key) & mask]);
 }
 
+void ComponentReducer::prefetch_cells(const Eigen::Vector3f& mean) {
+  if (!options_.enabled || slots_.empty()) return;
+  for (const std::uint64_t key : nearest_cells(mean)) {
+    const Cell* c = find_cell(key);
+    if (c == nullptr || c->empty()) continue;
+    const auto* data = reinterpret_cast<const char*>(c->data());
+    const std::size_t bytes = c->size() * sizeof(Candidate);
+    for (std::size_t off = 0; off < bytes && off < 256; off += 64) __builtin_prefetch(data + off);
+  }
+}
+
 ComponentReducer::Cell* ComponentReducer::find_cell(std::uint64_t key) {
   if (slots_.empty()) return nullptr;
   const std::size_t mask = slots_.size() - 1;

@@ -182,7 +182,9 @@ FuseStats GlobalMap::add_keyframe(std::uint32_t robot_id, std::uint64_t sequence
   FuseStats stats;
   const auto& gs = kf.mixture.components();
   for (std::size_t i = 0; i < gs.size(); ++i) {
-    if (i + 2 < gs.size()) reducer_.prefetch(gs[i + 2].mean);  // overlap the next lookups' cache misses
+    // Overlap the cache misses of the next lookups: table slots two components ahead, candidates one ahead.
+    if (i + 2 < gs.size()) reducer_.prefetch(gs[i + 2].mean);
+    if (i + 1 < gs.size()) reducer_.prefetch_cells(gs[i + 1].mean);
     const gmm::Gaussian& g = gs[i];
     MapComponent c;
     c.mean = g.mean;

@@ -67,6 +67,8 @@ class ComponentReducer {
   bool insert(std::vector<MapComponent>& components, MapComponent c);
   /// A hint: starts loading the table slots a later insert() of a component with mean @p mean will read.
   void prefetch(const Eigen::Vector3f& mean) const;
+  /// A hint, one step later (after prefetch()): starts loading those cells' candidates.
+  void prefetch_cells(const Eigen::Vector3f& mean);
   [[nodiscard]] const ReductionOptions& options() const { return options_; }
   [[nodiscard]] std::uint64_t cell_of(const Eigen::Vector3f& p) const;
   /// Bytes the hash holds (cells, their candidates, the table).
