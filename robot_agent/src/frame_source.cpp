@@ -12,10 +12,8 @@
 #include "speleo/sim/world.hpp"
 
 namespace speleo::robot_agent {
-namespace {
 
-/// Kinect's field of view at the requested size (as speleo-sim's default camera).
-[[nodiscard]] sensors::CameraIntrinsics intrinsics_of(const CameraSettings& c) {
+sensors::CameraIntrinsics camera_intrinsics(const CameraSettings& c) {
   sensors::CameraIntrinsics k;
   k.width = c.width;
   k.height = c.height;
@@ -29,6 +27,8 @@ namespace {
   return k;
 }
 
+namespace {
+
 class FlightSource final : public FrameSource {
  public:
   FlightSource(const FlightInputOptions& flight, const CameraSettings& camera) {
@@ -37,7 +37,7 @@ class FlightSource final : public FrameSource {
     world_ = std::make_unique<sim::World>(sim::load_world(flight.world, wo));
     scene_ = std::make_unique<sim::RayScene>(world_->mesh);
     sim::DepthCameraOptions co;
-    co.intrinsics = intrinsics_of(camera);
+    co.intrinsics = camera_intrinsics(camera);
     co.noise.enabled = camera.noise;
     co.noise.seed = camera.seed;
     camera_ = std::make_unique<sim::DepthCamera>(*scene_, co);
@@ -99,6 +99,8 @@ class TumSource final : public FrameSource {
 
 std::unique_ptr<FrameSource> make_frame_source(const InputOptions& input, const CameraSettings& camera) {
   if (input.kind == InputKind::kFlight) return std::make_unique<FlightSource>(input.flight, camera);
+  if (input.kind == InputKind::kExplore)
+    throw std::invalid_argument("an explore input's frames follow the robot's motion (ExploreSource)");
   return std::make_unique<TumSource>(input.tum);
 }
 

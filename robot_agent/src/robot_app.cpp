@@ -18,6 +18,7 @@
 #include "speleo/io/gmm_json.hpp"
 #include "speleo/io/ply_writer.hpp"
 #include "speleo/occupancy/gmm_update.hpp"
+#include "speleo/robot_agent/explore_source.hpp"
 #include "speleo/robot_agent/grid_file.hpp"
 #include "speleo/sim/depth_camera.hpp"
 
@@ -89,11 +90,31 @@ using Clock = std::chrono::steady_clock;
   return o.start_transform.inverse() * in_world;
 }
 
+/// Explore input: the start pose ([x, y, z, yaw], mission frame) as a hover state in the robot's map frame.
+[[nodiscard]] planning::FlatState explore_start(const RobotOptions& o) {
+  const auto& s = o.input.explore.start;
+  const geometry::Pose map = to_map_frame(o, geometry::Pose::from_xyz_rpy(s[0], s[1], s[2], 0.0, 0.0, s[3]));
+  planning::FlatState f;
+  f.position = map.translation();
+  f.yaw = std::atan2(map.rotation()(1, 0), map.rotation()(0, 0));
+  return f;
+}
+
+[[nodiscard]] std::unique_ptr<FrameSource> frame_source_of(const RobotOptions& o,
+                                                           const std::shared_ptr<MotionTimeline>& motion) {
+  if (o.input.kind != InputKind::kExplore) return make_frame_source(o.input, o.camera);
+  return std::make_unique<ExploreSource>(o.input.explore, o.camera, o.start_transform, motion,
+                                         TeamClock{o.input.explore.time_scale});
+}
+
 }  // namespace
 
 RobotApp::RobotApp(RobotOptions options)
     : options_(std::move(options)),
-      source_(make_frame_source(options_.input, options_.camera)),
+      motion_(options_.input.kind == InputKind::kExplore
+                  ? std::make_shared<MotionTimeline>(explore_start(options_))
+                  : nullptr),
+      source_(frame_source_of(options_, motion_)),
       camera_(source_->intrinsics()),
       fitter_([&] {
         gmm::EmOptions em;
@@ -139,6 +160,26 @@ RobotApp::RobotApp(RobotOptions options)
       *participant_, idl::kOdometry);
   status_out_ = std::make_unique<qos::TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
       *participant_, idl::kRobotStatus);
+  if (motion_) {
+    ExplorerLoopOptions eo;
+    eo.planner = options_.planner;
+    eo.duration_s = options_.input.explore.duration_s;
+    eo.clock = TeamClock{options_.input.explore.time_scale};
+    eo.map_in_mission = options_.start_transform;
+    std::map<std::uint32_t, ExchangePeer> peers;
+    for (const PeerOptions& p : options_.peers)
+      peers[p.id] = {planning::RobotRank{p.priority, p.id},
+                     options_.start_transform.inverse() * p.start_transform};
+    // Plans on a copy of the local grid once it holds an own keyframe (taken under the worker's lock).
+    explorer_ =
+        std::make_unique<ExplorerLoop>(eo, explore_start(options_), motion_, *participant_, options_.robot_id,
+                                       std::move(peers), [this](occupancy::OccupancyGrid& copy) {
+                                         if (grid_worker_->stats().own_update_ms.empty()) return false;
+                                         const auto hold = grid_worker_->lock();
+                                         copy = grid_;
+                                         return true;
+                                       });
+  }
   std::vector<std::uint32_t> peer_ids;
   for (const PeerOptions& p : options_.peers) peer_ids.push_back(p.id);
   peer_monitor_ = std::make_unique<PeerMonitor>(
@@ -158,6 +199,7 @@ RobotApp::RobotApp(RobotOptions options)
 }
 
 RobotApp::~RobotApp() {
+  explorer_.reset();  // its thread and its DDS entities, first
   request_stop();
   if (odometry_thread_.joinable()) odometry_thread_.join();
   // Readers first (no callback may reach a half-destroyed object), then writers, then the participant.
@@ -178,6 +220,7 @@ void RobotApp::request_stop() {
 
 int RobotApp::run(bool exit_when_settled) {
   start_ = Clock::now();
+  if (explorer_) explorer_->start();
   odometry_thread_ = std::thread([this] { odometry_loop(); });
   publish_status();
   Frame frame;
@@ -233,6 +276,7 @@ int RobotApp::run(bool exit_when_settled) {
     frame_wall_ms_.push_back(ms_since(started));
   }
   stop_ = true;
+  if (explorer_) explorer_->stop();
   if (odometry_thread_.joinable()) odometry_thread_.join();
   offered_misses_at_stop_ = odometry_out_->listener().events().offered_deadline_missed;
   odometry_stopped_ = true;
@@ -418,7 +462,11 @@ void RobotApp::odometry_loop() {
     if (stop_) break;
     geometry::Pose body;
     Eigen::Vector3d v;
-    {
+    if (motion_) {  // explore: where the committed motion has the robot now
+      const planning::FlatState now = motion_->state_at(TeamClock{options_.input.explore.time_scale}.now());
+      body = now.body_pose();
+      v = body.rotation().transpose() * now.velocity;
+    } else {
       const std::lock_guard lock(pose_mutex_);
       body = body_pose_;
       v = body.rotation().transpose() * velocity_;
@@ -542,6 +590,7 @@ std::string RobotApp::stats_json() const {
         {"free", counts[1]},
         {"occupied", counts[2]},
         {"file", "grid.bin"}}},
+      {"explore", explorer_ ? explorer_->stats_json() : json(nullptr)},
       {"gmm_map_components", map_.size()},
       {"dds",
        {{"domain_id", options_.dds.domain_id},
@@ -564,6 +613,7 @@ std::string RobotApp::stats_json() const {
 void RobotApp::write_outputs() {
   const std::filesystem::path& dir = options_.output_dir;
   grid_worker_->drain();
+  if (explorer_) explorer_->write_flown(dir / "flown.csv");
   {
     const auto hold = grid_worker_->lock();
     write_grid_file(dir / "grid.bin", grid_, options_.robot_id);

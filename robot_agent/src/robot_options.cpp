@@ -8,6 +8,7 @@
 
 #include "speleo/io/dds_network_fields.hpp"
 #include "speleo/io/yaml_fields.hpp"
+#include "speleo/planning/planner_yaml.hpp"
 #include "speleo/sim/procedural_cave.hpp"
 
 namespace speleo::robot_agent {
@@ -52,8 +53,11 @@ using io::yaml::Fields;
     out.kind = InputKind::kTum;
     out.tum.folder = resolve(base, input.text("folder", "", true));
     out.tum.rate_hz = input.number("rate_hz", out.tum.rate_hz, 0.0, 100.0);
+  } else if (kind == "explore") {
+    out.kind = InputKind::kExplore;
+    out.explore = read_explore_input(input, base);
   } else {
-    input.fail("kind", "expected flight or tum, got '" + kind + "'");
+    input.fail("kind", "expected flight, tum or explore, got '" + kind + "'");
   }
   return out;
 }
@@ -135,6 +139,10 @@ void RobotOptions::validate() const {
     if (!ids.insert(p.id).second)
       throw std::invalid_argument("peers: robot id " + std::to_string(p.id) + " appears twice");
   }
+  if (input.kind == InputKind::kExplore && start_transform.rotation()(2, 2) < 1.0 - 1e-9)
+    throw std::invalid_argument(
+        "robot.start_transform: an exploring robot's map frame must keep z up "
+        "(roll = pitch = 0): it plans flat states in it");
   if (input.kind == InputKind::kFlight && input.flight.plan.waypoints.empty())
     throw std::invalid_argument("input.waypoints: empty");
   dds.validate();
@@ -145,7 +153,7 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"robot", "peers", "input", "camera", "gmm", "keyframes", "grid", "dds", "odometry", "method",
-            "baseline"});
+            "baseline", "planner"});
   const std::filesystem::path base = std::filesystem::absolute(path).parent_path();
 
   RobotOptions o;
@@ -159,7 +167,7 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
     if (!peers.IsSequence()) top.fail("peers", "expected a list");
     for (std::size_t i = 0; i < peers.size(); ++i) {
       const Fields p(path, peers[i], "peers[" + std::to_string(i) + "]");
-      p.only({"id", "start_transform"});
+      p.only({"id", "start_transform", "priority"});
       PeerOptions peer;
       peer.id = static_cast<std::uint32_t>(p.integer("id", 0, 0, UINT32_MAX, true));
       if (peer.id == o.robot_id) p.fail("id", "is this robot's own id");
@@ -167,6 +175,7 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
         if (q.id == peer.id) p.fail("id", std::to_string(peer.id) + " appears twice");
       }
       peer.start_transform = p.pose("start_transform");
+      peer.priority = static_cast<int>(p.integer("priority", 0, -1000, 1000));
       o.peers.push_back(peer);
     }
   }
@@ -192,6 +201,10 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
   const Fields bl = top.child("baseline");
   bl.only({"resolution"});
   o.baseline.resolution = bl.number("resolution", o.baseline.resolution, 0.01, 10.0);
+  if (top.has("planner") && o.input.kind != InputKind::kExplore)
+    top.fail("planner", "only an explore input plans (input.kind: explore)");
+  o.planner = planning::read_planner_config(top.child("planner"));
+  o.planner.explorer.rank.robot_id = o.robot_id;
   o.dds.name = "speleo-robot-" + std::to_string(o.robot_id);
   try {
     o.validate();

@@ -8,6 +8,7 @@
 #include <set>
 
 #include "speleo/io/yaml_fields.hpp"
+#include "speleo/planning/planner_yaml.hpp"
 
 namespace speleo::mission {
 namespace {
@@ -57,9 +58,41 @@ void read_input(const Fields& in, const MissionOptions& m, const std::string& wo
     in.only({"kind", "folder", "rate_hz"});
     r.tum_folder = resolve(base, in.text("folder", "", true));
     r.rate_hz = in.number("rate_hz", 0.0, 0.0, 100.0);
+  } else if (r.input_kind == "explore") {
+    in.only(
+        {"kind", "world", "skip_missing", "start", "rate_hz", "camera_pitch", "duration_s", "time_scale"});
+    r.world = in.text("world", world);
+    if (r.world.empty()) in.fail("world", "missing (and no mission-level world)");
+    if (!is_procedural(r.world)) r.world = resolve(base, r.world);
+    r.skip_missing = in.boolean("skip_missing", skip_missing);
+    const std::vector<double> s = in.numbers("start", 4, 4);
+    if (std::abs(s[3]) > 2.0 * M_PI) in.fail("start", "yaw is radians within [-2 pi, 2 pi]");
+    std::copy(s.begin(), s.end(), r.start.begin());
+    r.rate_hz = in.number("rate_hz", r.rate_hz, 0.1, 100.0);
+    r.camera_pitch = in.number("camera_pitch", 0.0, -1.5707, 1.5707);
+    r.duration_s = in.number("duration_s", r.duration_s, 0.1, 86400.0);
+    r.time_scale = in.number("time_scale", r.time_scale, 0.01, 10.0);
   } else {
-    in.fail("kind", "expected flight or tum, got '" + r.input_kind + "'");
+    in.fail("kind", "expected flight, tum or explore, got '" + r.input_kind + "'");
   }
+}
+
+/// The robot's planner: section: the mission's, with the robot's own keys over it; validated as the robot
+/// will read it (planner_yaml.hpp).
+void read_planner(const Fields& robot, const YAML::Node& mission_planner, MissionRobot& r) {
+  YAML::Node merged = mission_planner && mission_planner.IsMap() ? YAML::Clone(mission_planner)
+                                                                 : YAML::Node(YAML::NodeType::Map);
+  if (robot.has("planner")) {
+    if (!robot.raw("planner").IsMap()) robot.fail("planner", "expected a mapping");
+    for (const auto& kv : robot.raw("planner")) merged[kv.first.as<std::string>()] = kv.second;
+  }
+  const planning::PlannerConfig c =
+      planning::read_planner_config(Fields(robot.file(), merged, robot.name("planner")));
+  r.priority = c.explorer.rank.priority;
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << merged;
+  r.planner_yaml = out.c_str();
 }
 
 void read_hosts(const Fields& top, MissionOptions& m) {
@@ -99,7 +132,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
   top.only({"mission", "duration_s", "stop_when_settled", "stop_timeout_s", "world", "skip_missing", "dds",
             "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership", "relay", "hosts",
-            "method", "baseline"});
+            "method", "baseline", "planner"});
   MissionOptions m;
   m.file = path;
   m.relay = top.has("relay");
@@ -183,13 +216,16 @@ MissionOptions load_mission(const std::filesystem::path& path) {
       static_cast<std::uint32_t>(ms.integer("summary_priority", mo.summary_priority, 0, 1000));
   mo.summary_deadline_s = ms.number("summary_deadline_s", mo.summary_deadline_s, 0.0, 1e7);
 
+  // Exploring robots' planner: section, checked on its own first so an error names it, not a robot.
+  if (top.has("planner")) (void)planning::read_planner_config(top.child("planner"));
+
   const YAML::Node robots = top.raw("robots");
   if (!robots || !robots.IsSequence() || robots.size() == 0) top.fail("robots", "expected a non-empty list");
   std::set<std::uint32_t> ids;
   for (std::size_t i = 0; i < robots.size(); ++i) {
     const Fields f(path, robots[i], "robots[" + std::to_string(i) + "]");
     if (!robots[i].IsMap()) f.fail("", "expected a mapping");
-    f.only({"id", "start_transform", "start_delay_s", "link_budget", "input"});
+    f.only({"id", "start_transform", "start_delay_s", "link_budget", "input", "planner"});
     MissionRobot r;
     r.id = static_cast<std::uint32_t>(f.integer("id", 0, 0, UINT32_MAX, true));
     if (!ids.insert(r.id).second) f.fail("id", std::to_string(r.id) + " is used by another robot");
@@ -201,6 +237,16 @@ MissionOptions load_mission(const std::filesystem::path& path) {
     r.start_delay_s = f.number("start_delay_s", 0.0, 0.0, 3600.0);
     r.link_budget = read_budget(f, "link_budget", budget);
     read_input(f.child("input", true), m, world, skip_missing, r);
+    if (r.input_kind == "explore") {
+      if (std::abs(t[3]) > 1e-12 || std::abs(t[4]) > 1e-12)
+        f.fail("start_transform", "an exploring robot's map frame keeps z up: roll and pitch must be 0");
+      if (!m.robots.empty() && m.robots.front().input_kind == "explore" &&
+          m.robots.front().time_scale != r.time_scale)
+        f.fail("input.time_scale", "every exploring robot of a mission runs on the same team clock");
+      read_planner(f, top.raw("planner"), r);
+    } else if (f.has("planner")) {
+      f.fail("planner", "only an explore input plans (input.kind: explore)");
+    }
     m.robots.push_back(std::move(r));
   }
   read_hosts(top, m);
@@ -224,6 +270,7 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
     YAML::Node peer;
     peer["id"] = p.id;
     peer["start_transform"] = pose(p.start_transform);
+    if (p.input_kind == "explore") peer["priority"] = p.priority;
     peers.push_back(peer);
   }
   root["peers"] = peers;
@@ -242,11 +289,23 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
       wps.push_back(n);
     }
     input["waypoints"] = wps;
+  } else if (r.input_kind == "explore") {
+    input["world"] = r.world;
+    input["skip_missing"] = r.skip_missing;
+    YAML::Node start(YAML::NodeType::Sequence);
+    for (double v : r.start) start.push_back(v);
+    start.SetStyle(YAML::EmitterStyle::Flow);
+    input["start"] = start;
+    input["rate_hz"] = r.rate_hz;
+    input["camera_pitch"] = r.camera_pitch;
+    input["duration_s"] = r.duration_s;
+    input["time_scale"] = r.time_scale;
   } else {
     input["folder"] = r.tum_folder.string();
     input["rate_hz"] = r.rate_hz;
   }
   root["input"] = input;
+  if (r.input_kind == "explore") root["planner"] = YAML::Load(r.planner_yaml);
   root["camera"]["width"] = m.camera_width;
   root["camera"]["height"] = m.camera_height;
   root["camera"]["min_range"] = m.camera_min_range;

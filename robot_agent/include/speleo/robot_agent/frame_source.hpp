@@ -34,7 +34,11 @@ class FrameSource {
   [[nodiscard]] virtual bool next(Frame& frame) = 0;
 };
 
+/// Kinect's field of view at the configured size (as speleo-sim's default camera).
+[[nodiscard]] sensors::CameraIntrinsics camera_intrinsics(const CameraSettings& camera);
+
 /// @brief The source the options describe: loads the world (flights) or the folder (TUM).
+/// Not for explore inputs, whose frames follow the robot's motion (explore_source.hpp).
 /// @throws io::ReadError / std::invalid_argument naming what is wrong.
 [[nodiscard]] std::unique_ptr<FrameSource> make_frame_source(const InputOptions& input,
                                                              const CameraSettings& camera);

@@ -35,10 +35,12 @@
 #include "speleo/qos/participant.hpp"
 #include "speleo/qos/topic_endpoints.hpp"
 #include "speleo/robot_agent/baseline_agent.hpp"
+#include "speleo/robot_agent/explorer_loop.hpp"
 #include "speleo/robot_agent/frame_source.hpp"
 #include "speleo/robot_agent/grid_worker.hpp"
 #include "speleo/robot_agent/keyframe_publisher.hpp"
 #include "speleo/robot_agent/keyframe_subscriber.hpp"
+#include "speleo/robot_agent/motion_timeline.hpp"
 #include "speleo/robot_agent/peer_monitor.hpp"
 #include "speleo/robot_agent/robot_options.hpp"
 #include "speleo/sensors/keyframe_selector.hpp"
@@ -98,6 +100,8 @@ class RobotApp {
   void set_phase(RobotPhase phase);
 
   RobotOptions options_;
+  /// Explore input: where the robot is at any team time (explorer_loop.hpp commits, all read); else null.
+  std::shared_ptr<MotionTimeline> motion_;
   std::unique_ptr<FrameSource> source_;
   sensors::PinholeCamera camera_;
   gmm::GmmFitter fitter_;
@@ -146,6 +150,8 @@ class RobotApp {
   std::unique_ptr<qos::Participant> participant_;
   std::unique_ptr<KeyframePublisher> keyframes_out_;
   std::unique_ptr<KeyframeSubscriber> keyframes_in_;
+  /// Explore input: the planning thread and the trajectory exchange (explorer_loop.hpp); else null.
+  std::unique_ptr<ExplorerLoop> explorer_;
   std::unique_ptr<qos::TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>> odometry_out_;
   std::unique_ptr<qos::TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>> status_out_;
   std::unique_ptr<PeerMonitor> peer_monitor_;  ///< odometry and status readers, per-peer liveliness

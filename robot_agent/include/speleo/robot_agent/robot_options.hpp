@@ -23,6 +23,8 @@
 ///   camera_pitch: 0.0                      # rad, positive looks down
 ///   waypoints: [[x, y, z], [x, y, z, yaw]] # mission frame (speleo/sim/flight.hpp semantics)
 /// # input: {kind: tum, folder: path/to/dataset, rate_hz: 0}   # ... or a TUM folder (0: its timestamps)
+/// # input: {kind: explore, world: ..., start: [x, y, z, yaw], duration_s: 60}  # ... or by itself
+/// # planner: {budget: 200, priority: 0}   # explore only (speleo/planning/planner_yaml.hpp)
 /// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10.0, noise: true, seed: 1}
 /// gmm: {components: 100, max_iterations: 30}
 /// keyframes: {lambda: 0.6}
@@ -41,13 +43,15 @@
 
 #include "speleo/baselines/map_method.hpp"
 #include "speleo/geometry/pose.hpp"
+#include "speleo/planning/planner_config.hpp"
 #include "speleo/qos/participant_options.hpp"
+#include "speleo/robot_agent/explore_options.hpp"
 #include "speleo/sim/flight.hpp"
 
 namespace speleo::robot_agent {
 
 /// Where the depth frames come from.
-enum class InputKind { kFlight, kTum };
+enum class InputKind { kFlight, kTum, kExplore };
 
 /// @brief A scripted flight through a simulated world, rendered by the simulator's depth camera.
 struct FlightInputOptions {
@@ -68,6 +72,7 @@ struct InputOptions {
   InputKind kind = InputKind::kFlight;
   FlightInputOptions flight;
   TumInputOptions tum;
+  ExploreInputOptions explore;  ///< explore_options.hpp
 };
 
 /// @brief The simulated depth camera (flights only; a TUM folder brings its own intrinsics).
@@ -84,6 +89,7 @@ struct CameraSettings {
 struct PeerOptions {
   std::uint32_t id = 0;
   geometry::Pose start_transform;
+  int priority = 0;  ///< its planner's priority (explore: the inter-robot check's rank)
 };
 
 /// @brief The robot-centred local occupancy grid (paper §2.1, "Occupancy Reconstruction").
@@ -118,6 +124,7 @@ struct RobotOptions {
   LocalGridOptions grid;
   qos::ParticipantOptions dds;  ///< domain, transport, link budget (name is set from the robot id)
   double odometry_rate_hz = 10.0;
+  planning::PlannerConfig planner;   ///< `planner` section (explore input only)
   BaselineOptions baseline;          ///< `method` and `baseline` sections
   std::filesystem::path output_dir;  ///< DIR/robots/<id>; from the command line
 

@@ -30,6 +30,10 @@
 ///     link_budget: none                             # optional override (none or a budget)
 ///     input:                                        # flight (waypoints in the mission frame) or tum
 ///       {kind: flight, rate_hz: 10, camera_pitch: 0, waypoints: [[x, y, z], [x, y, z, yaw]]}
+///     # or explore by itself (speleo/robot_agent/explore_options.hpp; one time_scale for every robot):
+///     # input: {kind: explore, start: [x, y, z, yaw], rate_hz: 10, duration_s: 60, time_scale: 1}
+///     # planner: {priority: 1}                      # over the mission's planner: section, key by key
+/// planner: {budget: 200, robot_radius: 0.4}         # explore: every robot's planner (planner_yaml.hpp)
 /// ```
 
 #include <array>
@@ -73,6 +77,12 @@ struct MissionRobot {
   std::vector<std::vector<double>> waypoints;  ///< each [x, y, z] or [x, y, z, yaw]
   // tum
   std::filesystem::path tum_folder;
+  // explore (world, skip_missing, rate_hz, camera_pitch as for flight)
+  std::array<double, 4> start = {0, 0, 0, 0};  ///< x y z yaw, mission frame
+  double duration_s = 60.0;
+  double time_scale = 1.0;
+  std::string planner_yaml;  ///< the robot's `planner:` mapping (mission's, then its own keys), validated
+  int priority = 0;          ///< its planner's priority (peers are told it)
 };
 
 /// @brief The mothership (speleo-mothership) of the mission: the `mothership:` section, every field optional.

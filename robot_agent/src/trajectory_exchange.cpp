@@ -1,0 +1,127 @@
+/// @file trajectory_exchange.cpp
+/// @brief Trajectories out, peers' trajectories and odometry in (into this robot's map frame).
+
+#include "speleo/robot_agent/trajectory_exchange.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace speleo::robot_agent {
+namespace {
+
+[[nodiscard]] bool finite_pose(const std::array<float, 6>& p) {
+  for (float v : p) {
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+TrajectoryExchange::TrajectoryExchange(qos::Participant& participant, std::uint32_t own_id,
+                                       std::map<std::uint32_t, ExchangePeer> peers,
+                                       std::shared_ptr<const MotionTimeline> motion, TeamClock clock)
+    : own_id_(own_id), peers_(std::move(peers)), motion_(std::move(motion)), clock_(clock) {
+  writer_ =
+      std::make_unique<qos::TopicWriter<speleo::PlannedTrajectory, speleo::PlannedTrajectoryPubSubType>>(
+          participant, idl::kTrajectories);
+  reader_ =
+      std::make_unique<qos::TopicReader<speleo::PlannedTrajectory, speleo::PlannedTrajectoryPubSubType>>(
+          participant, idl::kTrajectories, [this](const speleo::PlannedTrajectory& m) { on_trajectory(m); });
+  odometry_ = std::make_unique<qos::TopicReader<speleo::Odometry, speleo::OdometryPubSubType>>(
+      participant, idl::kOdometry, [this](const speleo::Odometry& m) { on_odometry(m); });
+}
+
+TrajectoryExchange::~TrajectoryExchange() {
+  odometry_.reset();  // readers first: no callback may reach a half-destroyed object
+  reader_.reset();
+  writer_.reset();
+}
+
+bool TrajectoryExchange::publish(const std::vector<planning::FlatState>& states) {
+  if (states.empty() || states.size() > speleo::MAX_TRAJECTORY_WAYPOINTS)
+    throw std::invalid_argument("trajectory: 1.." + std::to_string(speleo::MAX_TRAJECTORY_WAYPOINTS) +
+                                " waypoints, got " + std::to_string(states.size()));
+  speleo::PlannedTrajectory msg;
+  msg.robot_id(own_id_);
+  const std::uint64_t stamp = clock_.to_unix_ns(states.front().time);
+  msg.stamp_ns(stamp);
+  for (const planning::FlatState& s : states) {
+    speleo::Waypoint w;
+    w.pose(s.body_pose().to_wire());
+    w.time_from_start_s(static_cast<float>((s.time - states.front().time) / clock_.scale));
+    msg.waypoints().push_back(w);
+  }
+  const std::lock_guard lock(mutex_);
+  msg.sequence_number(sequence_);
+  const bool ok = writer_->write(msg);
+  if (ok) {
+    ++sequence_;
+    ++stats_.published;
+  } else {
+    ++stats_.write_failures;
+  }
+  return ok;
+}
+
+void TrajectoryExchange::on_trajectory(const speleo::PlannedTrajectory& msg) {
+  if (msg.robot_id() == own_id_) return;
+  const auto peer = peers_.find(msg.robot_id());
+  bool valid = peer != peers_.end() && !msg.waypoints().empty();
+  std::vector<planning::TimedPosition> trajectory;
+  const double t0 = clock_.from_unix_ns(msg.stamp_ns());
+  for (const speleo::Waypoint& w : msg.waypoints()) {
+    if (!valid) break;
+    const double t = t0 + static_cast<double>(w.time_from_start_s()) * clock_.scale;
+    if (!finite_pose(w.pose()) || !std::isfinite(w.time_from_start_s()) ||
+        (!trajectory.empty() && t < trajectory.back().time)) {
+      valid = false;
+      break;
+    }
+    const geometry::Pose own = peer->second.to_own_frame * geometry::Pose::from_wire(w.pose());
+    trajectory.push_back({t, own.translation()});
+  }
+  const std::lock_guard lock(mutex_);
+  if (!valid) {
+    ++stats_.rejected;
+    return;
+  }
+  ++stats_.received;
+  ++stats_.received_by_peer[msg.robot_id()];
+  tracks_[msg.robot_id()].trajectory = std::move(trajectory);
+}
+
+void TrajectoryExchange::on_odometry(const speleo::Odometry& msg) {
+  if (msg.robot_id() == own_id_) return;
+  const auto peer = peers_.find(msg.robot_id());
+  if (peer == peers_.end() || !finite_pose(msg.pose())) return;
+  const Eigen::Vector3d p =
+      peer->second.to_own_frame.apply(geometry::Pose::from_wire(msg.pose()).translation());
+  const double d = (motion_->state_at(clock_.from_unix_ns(msg.stamp_ns())).position - p).norm();
+  const std::lock_guard lock(mutex_);
+  ++stats_.odometry_received;
+  stats_.min_peer_distance_m = std::min(stats_.min_peer_distance_m, d);
+  tracks_[msg.robot_id()].position = p;
+}
+
+std::vector<planning::PeerTrajectory> TrajectoryExchange::peers() const {
+  const std::lock_guard lock(mutex_);
+  std::vector<planning::PeerTrajectory> out;
+  for (const auto& [id, track] : tracks_) {
+    planning::PeerTrajectory p;
+    p.rank = peers_.at(id).rank;
+    p.latest_position = track.position;
+    p.trajectory = track.trajectory;
+    // No plan shared yet (hovering at its start): it stays where its odometry puts it.
+    if (p.trajectory.empty() && track.position) p.trajectory.push_back({clock_.now(), *track.position});
+    out.push_back(std::move(p));
+  }
+  return out;
+}
+
+TrajectoryExchangeStats TrajectoryExchange::stats() const {
+  const std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+}  // namespace speleo::robot_agent
