@@ -39,8 +39,14 @@ gtest_discover_tests(test_mothership_unit DISCOVERY_TIMEOUT 60 PROPERTIES LABELS
   target_link_libraries(test_mothership_fault PRIVATE speleo_test_support GTest::gtest_main
                                                       nlohmann_json::nlohmann_json speleo_warnings)
   add_dependencies(test_mothership_fault speleo-mothership speleo-mothership-test-publisher)
-  gtest_discover_tests(test_mothership_fault DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "mothership;fault"
-                       TIMEOUT 180)
+  # One add_test per test (the names in fault/mothership_fault_test.cpp): gtest_discover_tests flattens
+  # PROPERTIES, so LABELS "a;b" would set only the first label and lose the properties after it.
+  foreach(t KillNineMidStreamReplaysTheSameMapAndCatchesUpWithoutDuplicates
+            ExportOntoAFullDiskFailsClearlyAndLeavesThePreviousExportIntact)
+    add_test(NAME MothershipFaultTest.${t} COMMAND test_mothership_fault --gtest_filter=MothershipFaultTest.${t})
+    set_tests_properties(MothershipFaultTest.${t} PROPERTIES LABELS "mothership;fault" TIMEOUT 180
+                         SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+  endforeach()
 
 # The dashboard's static server and browser tests.
 add_subdirectory(dashboard)
