@@ -86,9 +86,11 @@ SPELEO_HOT_CLONES BlockOut process_block(const Block& b, const ComponentsSoa& cs
           p00 * cxx[c] + p11 * cyy[c] + p22 * czz[c] + p01 * cxy[c] + p02 * cxz[c] + p12 * cyz[c];
       const float v = ck - 0.5f * (z0 * z0 + z1 * z1 + z2 * z2 + trace);
       row[c] = v;
+      // Written as arithmetic, not as `x = cond ? new : x`: GCC turns that form into a masked store
+      // behind a branch on the mask (mispredicted about half the time), which costs more than the loop.
       const float old = best[c], old_slot = best_slot[c];  // slots as floats: one select type
-      best[c] = v > old ? v : old;
-      best_slot[c] = v > old ? slot : old_slot;
+      best[c] = std::max(v, old);
+      best_slot[c] = old_slot + (v > old ? slot - old_slot : 0.0f);
     }
   }
   for (std::size_t c = 0; c < m; ++c) sum[c] = 0.0f;

@@ -53,7 +53,9 @@ struct EmOptions {
   double truncation_nats = 12.0;  ///< responsibility truncation (see file comment)
   /// A cell is only evaluated against components whose mean +- reach_sigmas * sigma box (per axis)
   /// overlaps the bounding box of the cells sharing its best component (see detail/em_estep.hpp).
-  double reach_sigmas = 3.0;
+  /// 2.5 (was 3): ~5 % less fit time at 320x240, likelihood unchanged within the seed-to-seed spread
+  /// over 20 seeds (docs/benchmarks.md); 2 costs 0.02 nats.
+  double reach_sigmas = 2.5;
   /// A component whose effective point count falls below this is collapsed: it is re-seeded at the
   /// worst-explained point (up to max_reseeds times per fit), then dropped if it collapses again.
   double min_component_points = 3.0;
