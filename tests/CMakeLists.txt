@@ -1,5 +1,21 @@
 include(GoogleTest)
 
+# gtest_discover_tests(... PROPERTIES LABELS "a;b" TIMEOUT t) flattens the list: only "a" is kept and the
+# rest (TIMEOUT included) turns into bogus property names. speleo_discover_tests sets the labels from a
+# ctest include file over the discovered test list instead, so every label and the timeout hold.
+#   speleo_discover_tests(TARGET LABELS a b ... [TIMEOUT seconds])
+function(speleo_discover_tests target)
+  cmake_parse_arguments(D "" "TIMEOUT" "LABELS" ${ARGN})
+  if(NOT D_TIMEOUT)
+    set(D_TIMEOUT 600)
+  endif()
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_LIST ${target}_TESTS
+                       PROPERTIES TIMEOUT ${D_TIMEOUT})
+  set(file "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
+  file(WRITE "${file}" "if(${target}_TESTS)\n  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${D_LABELS}\")\nendif()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${file}")
+endfunction()
+
 # Support code shared by tests: locating outside data, temporary folders, running programs.
 file(GLOB support_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/support/*.cpp")
 add_library(speleo_test_support STATIC ${support_srcs})
@@ -20,7 +36,7 @@ function(speleo_test_suite folder)
   string(REPLACE "/" "_" name "${folder}")
   add_executable(test_${name} ${srcs})
   target_link_libraries(test_${name} PRIVATE speleo_test_support GTest::gtest_main ${T_LIBS} speleo_warnings)
-  gtest_discover_tests(test_${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${folder};${T_LABELS}")
+  speleo_discover_tests(test_${name} LABELS ${folder} ${T_LABELS})
 endfunction()
 
 speleo_test_suite(unit/geometry LIBS speleo::geometry)

@@ -18,7 +18,7 @@ target_link_libraries(test_multihost_options PRIVATE speleo_test_support GTest::
                                                      speleo_warnings)
 gtest_discover_tests(test_multihost_options DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "multihost" TIMEOUT 60)
 gtest_discover_tests(test_multihost_chain DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "multihost" TIMEOUT 300)
-gtest_discover_tests(test_multihost_fault DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "fault;multihost" TIMEOUT 300)
+speleo_discover_tests(test_multihost_fault LABELS fault multihost TIMEOUT 300)
 
 # The systemd units (deploy/systemd) through systemd-analyze verify in a scratch root; skipped without systemd.
 add_test(NAME systemd_units_verify COMMAND "${CMAKE_SOURCE_DIR}/deploy/systemd/verify-units.sh")
