@@ -7,9 +7,9 @@
 #include <set>
 #include <sstream>
 
-#include "speleo/gmm/compact_codec.hpp"
 #include "speleo/io/atomic_file.hpp"
 #include "speleo/io/gmm_json.hpp"
+#include "speleo/relay/product_decoder.hpp"
 
 namespace speleo::relay {
 namespace {
@@ -52,7 +52,7 @@ std::vector<EarthArchive::Decoded> EarthArchive::rebuilt_map(double until_s,
                           std::to_string(a.first->total_bytes));
       continue;
     }
-    gmm::DecodeResult r = gmm::decode_compact(bytes);
+    ProductDecodeResult r = decode_gmm_product(a.first->data_class, bytes);
     if (!r) {
       if (errors) errors->push_back("product " + std::to_string(a.first->product_id) + ": " + r.error);
       continue;

@@ -91,6 +91,7 @@ void RelayChain::handle(const Event& e) {
       Packet p = std::move(s.sending);
       st.queued_bytes -= p.payload_bytes;
       st.delivered_bytes += p.payload_bytes;
+      st.delivered_wire_bytes += s.sending_wire;
       ++st.packets_delivered;
       st.in_transit_bytes += p.payload_bytes;
       if (internal_) schedule_arrival(e.hop + 1, std::move(p), e.t + config_.hops[e.hop].delay_s);
@@ -229,6 +230,7 @@ void RelayChain::try_dispatch(std::size_t hop, double t) {
     st.wire_bytes += wire;
     s.busy = true;
     s.sending = std::move(*p);
+    s.sending_wire = wire;
     if (send_) send_(hop, s.sending, t, finish);
     push_event(finish, Kind::kTxDone, hop);
     return;
@@ -244,7 +246,8 @@ void RelayChain::sample_until(double t) {
       series_[h].push_back(HopSample{
           next_sample_, now.queued_bytes, now.offered_bytes - was.offered_bytes,
           now.delivered_bytes - was.delivered_bytes, timelines_[h].capacity_bytes(last_sample_, next_sample_),
-          now.dropped_total() - was.dropped_total(), now.deadline_misses - was.deadline_misses});
+          now.dropped_total() - was.dropped_total(), now.deadline_misses - was.deadline_misses,
+          now.delivered_wire_bytes - was.delivered_wire_bytes});
       was = now;
     }
     last_sample_ = next_sample_;

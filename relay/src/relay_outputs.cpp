@@ -88,6 +88,7 @@ nlohmann::json relay_summary(const RelayChain& chain, std::string_view mode, dou
          {"bytes_queued", s.queued_bytes},
          {"bytes_in_transit", s.in_transit_bytes},
          {"wire_bytes", s.wire_bytes},
+         {"delivered_wire_bytes", s.delivered_wire_bytes},
          {"busy_capacity_bytes", s.busy_capacity_bytes},
          {"goodput_busy",
           s.busy_capacity_bytes > 0 ? static_cast<double>(s.wire_bytes) / s.busy_capacity_bytes : 0.0},
@@ -117,11 +118,13 @@ void write_relay_outputs(const RelayChain& chain, const std::filesystem::path& d
   io::write_file_atomic(dir / "summary.json", summary.dump(2) + "\n");
   for (std::size_t h = 0; h < chain.series().size(); ++h) {
     std::ostringstream csv;
-    csv << "t_s,queue_bytes,offered_bytes,delivered_bytes,capacity_bytes,dropped_bytes,deadline_misses\n";
+    csv << "t_s,queue_bytes,offered_bytes,delivered_bytes,capacity_bytes,dropped_bytes,deadline_misses,"
+           "delivered_wire_bytes\n";
     csv.precision(12);
     for (const auto& r : chain.series()[h]) {
       csv << r.t_s << ',' << r.queue_bytes << ',' << r.offered_bytes << ',' << r.delivered_bytes << ','
-          << r.capacity_bytes << ',' << r.dropped_bytes << ',' << r.deadline_misses << '\n';
+          << r.capacity_bytes << ',' << r.dropped_bytes << ',' << r.deadline_misses << ','
+          << r.delivered_wire_bytes << '\n';
     }
     io::write_file_atomic(dir / ("hop-" + chain.config().hops[h].name + ".csv"), csv.str());
   }

@@ -3,7 +3,8 @@
 # mode.
 file(GLOB relay_unit_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp")
 add_executable(test_relay ${relay_unit_srcs})
-target_link_libraries(test_relay PRIVATE speleo_test_support GTest::gtest_main speleo::relay_core speleo_warnings)
+target_link_libraries(test_relay PRIVATE speleo_test_support GTest::gtest_main speleo::relay_core
+                                         speleo::mothership_core speleo_warnings)
 gtest_discover_tests(test_relay DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "relay" TIMEOUT 60)
 
 # (relay/ is added after tests/: names resolve at generate time, so no if(TARGET ...) here.)

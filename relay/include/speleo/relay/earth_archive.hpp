@@ -1,8 +1,8 @@
 #pragma once
 /// @file earth_archive.hpp
 /// @brief What the Earth station keeps: every chunk the chain delivered, reassembled into products; GMM
-/// products (keyframes, map summaries) decoded with speleo::gmm's compact codec into the rebuilt map. The
-/// same class serves the discrete-event run and the real-time Earth station process.
+/// products (keyframes: compact form; map summaries: map.sgmm, see product_decoder.hpp) decoded into the
+/// rebuilt map. The same class serves the discrete-event run and the real-time Earth station process.
 ///
 /// DIR/earth/: summary.json (bytes and products received, complete, decoded, late), deliveries.csv (one row
 /// per chunk, like relay/deliveries.csv), map.json ({"keyframes": [{source_id, product_id, robot_id,

@@ -31,8 +31,9 @@ namespace speleo::relay {
 /// @brief Cumulative counters of one hop (payload bytes unless named wire).
 struct HopStats {
   std::uint64_t offered_bytes = 0;
-  std::uint64_t delivered_bytes = 0;  ///< transmission to the next hop complete
-  std::uint64_t wire_bytes = 0;       ///< framing and retransmissions included
+  std::uint64_t delivered_bytes = 0;       ///< transmission to the next hop complete
+  std::uint64_t wire_bytes = 0;            ///< framing and retransmissions included, counted at dispatch
+  std::uint64_t delivered_wire_bytes = 0;  ///< wire bytes of the transmissions complete (delivered_bytes')
   std::array<std::uint64_t, kDropReasonCount> dropped_bytes{};
   std::uint64_t queued_bytes = 0;      ///< waiting or being transmitted now
   std::uint64_t in_transit_bytes = 0;  ///< sent, not yet at the next hop (propagation, DDS)
@@ -52,6 +53,7 @@ struct HopSample {
   std::uint64_t queue_bytes = 0, offered_bytes = 0, delivered_bytes = 0;
   double capacity_bytes = 0.0;
   std::uint64_t dropped_bytes = 0, deadline_misses = 0;
+  std::uint64_t delivered_wire_bytes = 0;  ///< delivered_bytes with framing and retransmissions
 };
 
 /// @brief A packet that reached Earth (internal transport) or one the relay dropped.
@@ -125,6 +127,7 @@ class RelayChain {
     bool busy = false;
     bool wake_pending = false;
     Packet sending;
+    std::uint64_t sending_wire = 0;
     double busy_since = -1.0;  // < 0: idle and empty
     std::mt19937_64 rng;
     std::uniform_real_distribution<double> uniform{0.0, 1.0};

@@ -4,9 +4,11 @@
 /// drops.csv, and PNG plots of queue depth, delivered bytes against capacity, and deadline misses.
 ///
 /// hop-<name>.csv:
-/// `t_s,queue_bytes,offered_bytes,delivered_bytes,capacity_bytes,dropped_bytes,deadline_misses`, one row per
-/// csv_period_s; every column but queue_bytes (the queue at t_s) is the increment since the row before; bytes
-/// are product (payload) bytes except capacity_bytes, the wire capacity of the interval.
+/// `t_s,queue_bytes,offered_bytes,delivered_bytes,capacity_bytes,dropped_bytes,deadline_misses,
+/// delivered_wire_bytes`, one row per csv_period_s; every column but queue_bytes (the queue at t_s) is the
+/// increment since the row before; bytes are product (payload) bytes except capacity_bytes, the wire capacity
+/// of the interval, and delivered_wire_bytes, the delivered transmissions with their framing (and ARQ
+/// resends).
 
 #include <filesystem>
 #include <string_view>
