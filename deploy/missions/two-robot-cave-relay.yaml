@@ -13,6 +13,8 @@ gmm: {components: 100, max_iterations: 30}
 keyframes: {lambda: 0.6}
 grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10.0, record_own_only: false}
 camera: {width: 320, height: 240, min_range: 0.1, max_range: 10.0, noise: true}
+# The mothership offers each fused keyframe and, every 3 s of wall time (30 mission seconds), the whole map.
+mothership: {summary_period_s: 3}
 robots:
   - id: 1
     start_transform: [0.0, 0.0, 0.0, 0.0, 0.0, 0.23]
@@ -45,4 +47,4 @@ relay:
   hops:
     - {name: cave_surface, rate_bps: 250000, framing: rtps_udp_ipv4}
     - {name: surface_orbiter, rate_bps: 521000, framing: ccsds_prox1}
-    - {name: orbiter_earth, rate_bps: 256000, delay_s: 60, framing: ccsds_tm_rs}   # light time shortened for a quick demo (paper: 3-22 min)
+    - {name: orbiter_earth, rate_bps: 256000, delay_s: 30, framing: ccsds_tm_rs}   # light time shortened for a quick demo (paper: 3-22 min)
