@@ -18,3 +18,11 @@ gtest_discover_tests(test_integration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "in
 # grids against the simulator's ground truth (speleo::sim, through speleo::robot_agent).
 # (Defined later in the top-level CMakeLists; add_dependencies resolves names at generate time.)
 add_dependencies(test_integration speleo-mission speleo-robot)
+
+# Exploring team (explore/): a real two-robot exploring mission (issue 8), longer than the 60 s the suite
+# above allows each test; domains 115-116.
+add_executable(test_explore_mission "${CMAKE_CURRENT_SOURCE_DIR}/explore/explore_mission_test.cpp")
+target_link_libraries(test_explore_mission PRIVATE speleo_test_support GTest::gtest_main speleo::sim
+                                                   nlohmann_json::nlohmann_json speleo_warnings)
+add_dependencies(test_explore_mission speleo-mission speleo-robot)
+gtest_discover_tests(test_explore_mission DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "integration" TIMEOUT 150)
