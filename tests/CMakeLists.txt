@@ -70,6 +70,8 @@ endif()
 
 # Planning (issue 8): primitives, collision checks, CSQMI, MCTS, inter-robot checks.
 speleo_test_suite(unit/planning LIBS speleo::planning)
+# LinkPacer (qos/, no DDS entities): pure timing computations.
+speleo_test_suite(unit/qos LIBS speleo::qos)
 
 # Exploration harness (issue 8, item 5): link model, coverage, time-to-coverage, the team, speleo-bench explore.
 speleo_test_suite(unit/explore LIBS speleo::explore nlohmann_json::nlohmann_json)
