@@ -62,6 +62,7 @@ void ExplorerLoop::start() {
   if (thread_.joinable()) return;
   end_time_ = options_.clock.now() + options_.duration_s;
   thread_ = std::thread([this] { run(); });
+  recorder_ = std::thread([this] { run_recorder(); });
 }
 
 void ExplorerLoop::stop() {
@@ -71,6 +72,20 @@ void ExplorerLoop::stop() {
   }
   wake_.notify_all();
   if (thread_.joinable()) thread_.join();
+  if (recorder_.joinable()) recorder_.join();
+}
+
+void ExplorerLoop::run_recorder() {
+  const auto tick =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options_.tick_s));
+  for (auto next = Clock::now(); true; next += tick) {
+    {
+      std::unique_lock lock(mutex_);
+      if (wake_.wait_until(lock, next, [&] { return stop_; })) return;
+    }
+    if (Clock::now() > next + tick) next = Clock::now();  // starved of CPU: do not burst
+    record(options_.clock.now());
+  }
 }
 
 void ExplorerLoop::run() {
@@ -83,7 +98,6 @@ void ExplorerLoop::run() {
     }
     if (Clock::now() > next + tick) next = Clock::now();  // fell behind (a long plan): do not burst
     const double now = options_.clock.now();
-    record(now);
     if (now < end_time_) {
       cycle(now);
     } else {

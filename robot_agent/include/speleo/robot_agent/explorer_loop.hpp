@@ -6,14 +6,15 @@
 /// and its committed motion published on speleo/trajectories and into the MotionTimeline that the frame
 /// source renders from and the odometry thread reports.
 ///
-/// Cycle. Every tick (100 ms wall) the thread samples the robot's pose (the flown log, distance flown).
-/// When a replan is due (every replan_period of team time) and the grid holds at least one own keyframe,
-/// it copies the grid (under the grid worker's lock, so the worker keeps its thread and its order), and
-/// plans from the state the robot will be in lead_s later; the plan starts there, so the motion before it
-/// is not rewritten. A plan that takes longer than lead_s is counted late (its start is then already past
-/// and the robot's reported pose moves by the difference of the two motions over the overrun). When no
-/// safe plan exists the committed motion is kept: the robot finishes its primitive and stops. After
-/// duration_s of team time it plans no more and comes to rest.
+/// Cycle. A recorder thread samples the robot's pose every tick (100 ms wall: the flown log, distance
+/// flown), whether or not a plan is being made. Every tick the planning thread checks: when a replan is due
+/// (every replan_period of team time) and the grid holds at least one own keyframe, it copies the grid (under
+/// the grid worker's lock, so the worker keeps its thread and its order), and plans from the state the robot
+/// will be in lead_s later; the plan starts there, so the motion before it is not rewritten. A plan that
+/// takes longer than lead_s is counted late (its start is then already past and the robot's reported pose
+/// moves by the difference of the two motions over the overrun). When no safe plan exists the committed
+/// motion is kept: the robot finishes its primitive and stops. After duration_s of team time it plans no more
+/// and comes to rest.
 
 #include <atomic>
 #include <condition_variable>
@@ -73,6 +74,7 @@ class ExplorerLoop {
     double yaw;                ///< mission frame
   };
   void run();
+  void run_recorder();
   void record(double team_now);
   void cycle(double team_now);
   [[nodiscard]] std::vector<planning::FlatState> committed_states(double from) const;
@@ -95,6 +97,7 @@ class ExplorerLoop {
   std::vector<double> plan_wall_ms_, plan_cpu_ms_;
   planning::ExplorerStats explorer_stats_;
   std::thread thread_;
+  std::thread recorder_;
 };
 
 }  // namespace speleo::robot_agent
