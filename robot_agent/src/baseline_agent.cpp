@@ -89,6 +89,7 @@ void BaselineAgent::process_frame(const geometry::Pose& optical_in_mission,
   {
     const std::lock_guard lock(mutex_);
     fusion_.apply(options_.robot_id, changes);
+    ++version_;
     ++frames_;
     rays_ += s.rays;
     insert_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
@@ -108,6 +109,7 @@ void BaselineAgent::on_peer_chunk(std::uint32_t robot, std::span<const occupancy
     }
     const auto t0 = Clock::now();
     fusion_.apply(robot, voxels);
+    ++version_;
     apply_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     if (complete) ++applied_[robot];
   }
@@ -164,14 +166,17 @@ nlohmann::json BaselineAgent::stats_json() const {
       {"peers", per_peer},
       {"own_map", {{"unknown", own_counts[0]}, {"free", own_counts[1]}, {"occupied", own_counts[2]}}},
       {"voxels_per_source", voxels},
-      {"fused_occupied", fusion_.occupied().size()},
+      {"fused_occupied", fused_occupied_},  // as of the last write_outputs (sorting the map is not free)
       {"files", {"baseline_occupied.ply", "baseline_occupied_keys.csv"}},
   };
 }
 
 void BaselineAgent::write_outputs(const std::filesystem::path& dir) const {
   const std::lock_guard lock(mutex_);
+  if (written_version_ == version_) return;  // nothing applied since the last write
+  written_version_ = version_;
   const baselines::VoxelSet fused = fusion_.occupied();
+  fused_occupied_ = fused.size();
   sensors::PointCloud centres;
   centres.reserve(fused.size());
   const double res = options_.baseline.resolution;

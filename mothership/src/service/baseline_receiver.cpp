@@ -66,6 +66,7 @@ void BaselineReceiver::on_chunk(const Msg& chunk) {
       return;
     }
     fusion_.apply(chunk.robot_id(), o.voxels);
+    ++version_;
     if constexpr (kOctomap) {
       std::vector<std::uint8_t>& b = om_bytes_[chunk.robot_id()];
       if (chunk.chunk_index() == 0) b.clear();
@@ -112,8 +113,12 @@ void append_keys(std::ostringstream& out, const std::string& map, const baseline
 
 void BaselineReceiver::export_to(const std::filesystem::path& dir) const {
   const std::lock_guard lock(mutex_);
+  if (exported_version_ == version_) return;  // nothing new since the last export
+  exported_version_ = version_;
+  ++exports_;
   io::write_file_atomic(dir / "map.bt", encode_bt(fusion_.fused_voxels(), resolution_));
   const baselines::VoxelSet fused = fusion_.occupied();
+  fused_occupied_ = fused.size();
   sensors::PointCloud centres;
   centres.reserve(fused.size());
   for (const std::uint64_t k : fused.keys) {
@@ -154,7 +159,8 @@ nlohmann::json BaselineReceiver::summary_json() const {
           {"change_sets_received", s.sets_completed},
           {"change_sets_dropped", s.sets_dropped},
           {"bytes_received", s.bytes},
-          {"fused_occupied", fusion_.occupied().size()},
+          {"fused_occupied", fused_occupied_},  // as of the last export_to
+          {"exports", exports_},
           {"files", {"map.bt", "baseline_occupied.ply", "baseline_occupied_keys.csv"}}};
 }
 

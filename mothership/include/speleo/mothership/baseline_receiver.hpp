@@ -61,8 +61,13 @@ class BaselineReceiver {
   baselines::ChangeSetFusion fusion_;
   std::map<std::string, std::uint64_t> rejected_by_reason_;
   std::map<std::uint32_t, std::uint64_t> chunks_by_robot_;
-  std::map<std::uint32_t, std::vector<std::uint8_t>> om_bytes_;  // OM: the change set being reassembled
-  std::unique_ptr<Readers> readers_;                             // last: destroyed first
+  std::map<std::uint32_t, std::vector<std::uint8_t>> om_bytes_;
+  std::uint64_t version_ = 1;                   // bumped by every apply
+  mutable std::uint64_t exported_version_ = 0;  // version_ at the last export_to
+  mutable std::uint64_t exports_ = 0;
+  mutable std::size_t fused_occupied_ =
+      0;  // occupied voxels of the fused map at that export  // OM: the change set being reassembled
+  std::unique_ptr<Readers> readers_;  // last: destroyed first
 };
 
 }  // namespace speleo::mothership

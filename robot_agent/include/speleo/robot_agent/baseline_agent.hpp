@@ -75,6 +75,9 @@ class BaselineAgent {
   std::uint64_t unknown_peer_chunks_ = 0;
   std::vector<double> insert_ms_, apply_ms_;
   std::uint64_t frames_ = 0, rays_ = 0;
+  std::uint64_t version_ = 1;                  // bumped by every apply
+  mutable std::uint64_t written_version_ = 0;  // version_ at the last write_outputs
+  mutable std::size_t fused_occupied_ = 0;     // occupied voxels of the fused map at that write
   std::unique_ptr<BaselinePublisher> publisher_;
   std::unique_ptr<BaselineSubscriber> subscriber_;  // last: its callbacks use everything above
 };
