@@ -2,9 +2,9 @@
 /// @file dds_hops.hpp
 /// @brief The relay's DDS side: the mission clock, Packet <-> speleo::RelayPacket / speleo::MapProduct, and
 /// one hop's writer/reader pair. Each hop's writer lives on its own participant whose flow controller is set
-/// to the hop's rate times the time scale (times a headroom, so DDS's own RTPS framing never makes the
-/// transport slower than the modelled link, which paces the writes); writer and reader carry a DEADLINE
-/// period of dds_deadline_s mission seconds, and the listeners count its misses.
+/// to the hop's rate times the time scale (times a headroom, so DDS's own RTPS framing and late controller
+/// wake-ups never make the transport slower than the modelled link, which paces the writes); writer and
+/// reader carry a DEADLINE period of dds_deadline_s mission seconds, and the listeners count its misses.
 
 #include <atomic>
 #include <chrono>
@@ -85,7 +85,10 @@ class HopReader {
   std::unique_ptr<Impl> impl_;
 };
 
-/// DataWriter QoS deadline and flow-controller headroom over the hop rate.
-inline constexpr double kFlowHeadroom = 1.10;
+/// Flow-controller headroom over the hop rate. The model paces the writes (a packet is written when its
+/// modelled transmission starts), so the controller only has to keep up; 1.10 did not on a loaded 2-core
+/// machine (its thread misses periods, whose budget is lost: the goodput test measured 71 % of the hop's
+/// capacity at Earth at load 20), so it gets twice the rate.
+inline constexpr double kFlowHeadroom = 2.0;
 
 }  // namespace speleo::relay
