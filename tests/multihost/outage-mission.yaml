@@ -34,3 +34,12 @@ robots:
         - [11.80, 1.99, 0.02]
         - [15.69, 2.79, -0.44]
         - [19.46, 3.97, -0.82]
+        # ... and back, facing the other way, then out again: a flight long enough (about 40 s) that the
+        # robot keeps publishing keyframes during the outage the test starts a few keyframes in.
+        - [15.69, 2.79, -0.44, 3.37]
+        - [11.80, 1.99, 0.02]
+        - [7.82, 1.59, 0.05]
+        - [3.88, 0.91, -0.13]
+        - [0.00, 0.00, 0.00, 0.23]
+        - [3.88, 0.91, -0.13]
+        - [7.82, 1.59, 0.05]
