@@ -78,6 +78,14 @@ const ExplorerCycle& Explorer::replan(const occupancy::OccupancyGrid& grid,
     ++stats_.adopted;
   } else {
     ++stats_.fallbacks;
+    const MotionPrimitive& stop = cycle_.plan.stopping;
+    if (options_.stop_without_plan && cycle_.plan.stopping_safe && !stop.samples().empty() &&
+        (!options_.known_vertical_motion || vertical_known(grid, stop)) &&
+        (!inter || checker.trajectory_free(timed_positions(stop, planner_.library().stopping(stop.end()))))) {
+      primitive_ = stop;
+      stopping_ = planner_.library().stopping(stop.end());
+      ++stats_.stopped;
+    }
   }
   // Next cycle one period after this one (not after now + period: a late call does not drift the rate).
   while (next_replan_ <= time_ + 1e-9) next_replan_ += options_.planner.replan_period;

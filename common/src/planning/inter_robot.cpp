@@ -79,14 +79,21 @@ InterRobotChecker::InterRobotChecker(const InterRobotOptions& options, const Rob
   options_.validate();
   for (const PeerTrajectory& peer : peers) {
     const bool higher = peer.rank < own;
+    const bool lower = own < peer.rank && options_.avoid_lower_ranked;
     const bool near =
         !peer.latest_position || (*peer.latest_position - own_position).norm() <= options_.activation_radius;
-    if (!higher || !near || peer.trajectory.empty()) {
+    // A lower-ranked peer without a shared trajectory is held where its odometry last put it.
+    std::vector<TimedPosition> held;
+    if (lower && peer.trajectory.empty() && peer.latest_position)
+      held.push_back({0.0, *peer.latest_position});
+    const std::vector<TimedPosition>& trajectory = held.empty() ? peer.trajectory : held;
+    if (!(higher || lower) || !near || trajectory.empty()) {
       ++stats_.peers_ignored;
       continue;
     }
     ++stats_.peers_active;
-    peers_.push_back(cover_with_cylinders(peer.trajectory, options_));
+    if (lower) ++stats_.lower_active;
+    peers_.push_back(cover_with_cylinders(trajectory, options_));
   }
 }
 

@@ -120,6 +120,86 @@ TEST(Explorer, LowerRankedRobotKeepsClearOfAParkedHigherRankedPeer) {
   EXPECT_EQ(explorer.stats().inter_robot_rejected, conflicts);
 }
 
+/// A straight corridor along x (free |y| < 0.8, |z| < 0.7 for -7.5 < x < 7.5, walls around), known up to
+/// x = 3.3 and unknown beyond: with a 0.5 m collision radius the only way on is straight ahead.
+occupancy::OccupancyGrid corridor() {
+  occupancy::OccupancyGrid grid = test::make_grid({160, 30, 20}, 0.1);
+  test::fill(grid, grid.clamp_max_log_odds(), [](const Eigen::Vector3d&) { return true; });
+  test::fill(grid, grid.clamp_min_log_odds(), [](const Eigen::Vector3d& c) {
+    return std::abs(c.x()) < 7.5 && std::abs(c.y()) < 0.8 && std::abs(c.z()) < 0.7;
+  });
+  test::fill(grid, 0.0f, [](const Eigen::Vector3d& c) {
+    return c.x() > 3.3 && std::abs(c.x()) < 7.5 && std::abs(c.y()) < 0.8 && std::abs(c.z()) < 0.7;
+  });
+  return grid;
+}
+
+/// Two real explorers: the higher-ranked one (id 1) starts at the corridor's origin facing its unknown
+/// end; the lower-ranked one (id 2) sits in the corridor at (2.5, 0, 0), boxed in on its own grid so it
+/// never has a safe plan. Both replan at 1 Hz in rank order, sharing odometry and committed motions, for
+/// 8 s. Returns the cycles in which the parked robot had no plan and the first time the two cylinders
+/// overlapped (negative: never).
+struct ParkedRun {
+  std::size_t parked_fallbacks = 0;
+  std::size_t higher_rejected = 0;  ///< the higher-ranked robot's candidates refused by the peer check
+  double first_contact = -1.0;
+};
+
+ParkedRun run_into_parked_lower_ranked(bool fixed) {
+  const occupancy::OccupancyGrid grid = corridor();
+  const Eigen::Vector3d parked_at(2.5, 0.0, 0.0);
+  occupancy::OccupancyGrid boxed = test::make_grid({40, 40, 20}, 0.1, parked_at);
+  test::fill(boxed, boxed.clamp_max_log_odds(),
+             [&](const Eigen::Vector3d& c) { return (c - parked_at).norm() > 0.35; });
+  test::fill(boxed, boxed.clamp_min_log_odds(),
+             [&](const Eigen::Vector3d& c) { return (c - parked_at).norm() <= 0.35; });
+  ExplorerOptions o = small_budget();
+  o.inter_robot.avoid_lower_ranked = fixed;
+  o.stop_without_plan = fixed;
+  o.planner.sensor.max_range = 2.5;  // the unknown end is out of sight from the start: it must fly there
+  ExplorerOptions high = o, low = o;
+  high.rank = {0, 1};
+  low.rank = {0, 2};
+  FlatState a, b;
+  b.position = parked_at;
+  Explorer first(a, high), second(b, low);
+  ParkedRun run;
+  for (int step = 0; step < 80 && run.first_contact < 0.0; ++step) {
+    if (first.replan_due()) {
+      (void)first.replan(grid, {{second.rank(), second.state().position, second.shared_trajectory()}},
+                         11 + step);
+    }
+    if (second.replan_due()) {
+      const ExplorerCycle& c =
+          second.replan(boxed, {{first.rank(), first.state().position, first.shared_trajectory()}}, 5 + step);
+      run.parked_fallbacks += c.adopted ? 0 : 1;
+    }
+    (void)first.advance(0.1);
+    (void)second.advance(0.1);
+    const Eigen::Vector3d d = first.state().position - second.state().position;
+    const bool apart =
+        d.head<2>().norm() >= 2 * o.inter_robot.robot_radius || std::abs(d.z()) >= o.inter_robot.robot_height;
+    if (!apart) run.first_contact = first.time();
+    std::fprintf(stderr, "%d t %.1f %.2f %.2f %.2f adopted %d\n", (int)fixed, first.time(),
+                 first.state().position.x(), first.state().position.y(), first.state().position.z(),
+                 (int)first.last_cycle().adopted);
+  }
+  run.higher_rejected = first.stats().inter_robot_rejected;
+  return run;
+}
+
+TEST(Explorer, HigherRankedRobotKeepsClearOfALowerRankedOneWithoutAPlan) {
+  // The oracle: the same run under the pure priority rule (the higher-ranked robot ignores the lower one,
+  // which keeps its old motion) ends in contact, as it did in the harness sweeps.
+  const ParkedRun unfixed = run_into_parked_lower_ranked(false);
+  ASSERT_GE(unfixed.first_contact, 0.0) << "the scenario no longer reproduces the contact";
+  const ParkedRun fixed = run_into_parked_lower_ranked(true);
+  EXPECT_LT(fixed.first_contact, 0.0) << "contact at t " << fixed.first_contact;
+  EXPECT_EQ(unfixed.higher_rejected, 0u);  // under the pure rule it never looked
+  EXPECT_GT(fixed.higher_rejected, 0u);    // the parked robot's cylinders are what held it back
+  EXPECT_EQ(fixed.parked_fallbacks, 8u);   // the parked robot never had a plan, at 1 Hz for 8 s
+}
+
 TEST(Explorer, NeverDescendsIntoSpaceItHasNotSeen) {
   // Known free everywhere in the room except below z = -0.55 (never seen): the column a descent would
   // need (radius 0.5 m + one voxel) reaches into it from the start height, so no state may move down.

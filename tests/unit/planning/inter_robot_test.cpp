@@ -140,7 +140,19 @@ TEST(InterRobot, PrioritiesAndActivationRadius) {
   EXPECT_FALSE(
       InterRobotChecker(o, {1, 2}, b.front().position, {peer}).trajectory_free(b));  // higher: checked
   peer.rank = {2, 7};
-  EXPECT_TRUE(InterRobotChecker(o, {1, 2}, b.front().position, {peer}).trajectory_free(b));  // lower: its job
+  // Lower-ranked: by default its committed motion is kept clear of too; under the pure priority rule it
+  // is the lower one's job alone.
+  InterRobotChecker both(o, {1, 2}, b.front().position, {peer});
+  EXPECT_EQ(both.stats().lower_active, 1u);
+  EXPECT_FALSE(both.trajectory_free(b));
+  o.avoid_lower_ranked = false;
+  EXPECT_TRUE(InterRobotChecker(o, {1, 2}, b.front().position, {peer}).trajectory_free(b));
+  o.avoid_lower_ranked = true;
+  // A lower-ranked peer sharing no trajectory is held at its latest position.
+  const PeerTrajectory parked{{2, 7}, Eigen::Vector3d(0, 1, 0), {}};
+  EXPECT_FALSE(InterRobotChecker(o, {1, 2}, b.front().position, {parked}).trajectory_free(b));
+  const PeerTrajectory aside{{2, 7}, Eigen::Vector3d(3, 3, 0), {}};  // 3 m off b's path: clear
+  EXPECT_TRUE(InterRobotChecker(o, {1, 2}, b.front().position, {aside}).trajectory_free(b));
   peer.rank = {1, 1};
   EXPECT_FALSE(
       InterRobotChecker(o, {1, 2}, b.front().position, {peer}).trajectory_free(b));  // tie: lower id first

@@ -11,7 +11,10 @@
 ///
 /// Replanning. replan() plans from the state the robot is in now (state()), with the team clock as the
 /// state's time, so the plan's primitives and the shared trajectory carry team-clock times. When the plan
-/// is safe its first primitive and stopping primitive become the committed motion; otherwise the committed
+/// is safe its first primitive and stopping primitive become the committed motion. Otherwise, with
+/// `stop_without_plan` (the default), the robot stops now: the stopping primitive from the current state
+/// becomes the committed motion (then hover) when it is collision-free on the grid, passes the vertical
+/// rule and keeps clear of the peers as they are now; failing that (or without the option) the committed
 /// motion is kept (the robot finishes the primitive it is on and stops, as the paper's safety rule). A
 /// caller replans whenever replan_due() says so (every PlannerOptions::replan_period seconds of its clock).
 ///
@@ -40,6 +43,9 @@ struct ExplorerOptions {
   /// camera never sees straight up or down, so without this the `free` unknown policy lets a robot sink
   /// into a floor it never saw (it did, in the first harness trials).
   bool known_vertical_motion = true;
+  /// Without a safe plan, stop now along the checked stopping primitive from the current state instead
+  /// of finishing a primitive that was checked only against the peers' older plans (see above).
+  bool stop_without_plan = true;
   /// @throws std::invalid_argument naming the first bad field.
   void validate() const;
 };
@@ -56,7 +62,8 @@ struct ExplorerCycle {
 struct ExplorerStats {
   std::size_t cycles = 0;
   std::size_t adopted = 0;
-  std::size_t fallbacks = 0;             ///< cycles without a safe plan (committed motion kept)
+  std::size_t fallbacks = 0;             ///< cycles without a safe plan (stopped, or committed motion kept)
+  std::size_t stopped = 0;               ///< of those, cycles that committed the stop from the current state
   std::size_t inter_robot_rejected = 0;  ///< first-depth candidates the inter-robot check refused
   std::size_t vertical_rejected = 0;     ///< first-depth candidates moving vertically into unknown space
   double distance_m = 0.0;               ///< path length flown (sum over advance() steps)

@@ -10,8 +10,13 @@
 /// parks in another's path is in its way).
 ///
 /// Priorities. Each robot has a rank (priority, then robot id; lower first). A robot checks its candidate
-/// trajectories against the shared trajectories of every higher-ranked peer and ignores the others, which
-/// in turn check against it.
+/// trajectories against the shared trajectories of every higher-ranked peer (their whole plans, the
+/// paper's scheme). With `avoid_lower_ranked` (the default) it also keeps clear of every lower-ranked
+/// peer's shared trajectory, which is that peer's committed motion (the rest of its current primitive,
+/// its stopping primitive, then hover: explorer.hpp), and of a lower-ranked peer that shares no
+/// trajectory, around its latest position. Without it the higher-ranked robot never looks at a
+/// lower-ranked one, and flies into it whenever the lower one has no safe plan and stays on a motion
+/// checked only against the higher one's older plan (it did, in 5 of 16 harness trials).
 ///
 /// The three optimisations:
 ///  1. A peer is checked only while it is within `activation_radius` of the robot (their latest
@@ -42,6 +47,7 @@ struct InterRobotOptions {
   double robot_height = 0.6;        ///< metres
   double activation_radius = 12.0;  ///< metres between latest positions
   std::size_t max_cylinders = 8;    ///< per trajectory
+  bool avoid_lower_ranked = true;   ///< also keep clear of lower-ranked peers' committed motions
   /// @throws std::invalid_argument naming the bad field.
   void validate() const;
 };
@@ -87,8 +93,9 @@ struct TimedCylinder {
                                                          const MotionPrimitive& stopping);
 
 struct InterRobotStats {
-  std::size_t peers_active = 0;     ///< higher-ranked peers within the activation radius
-  std::size_t peers_ignored = 0;    ///< lower-ranked, or out of range
+  std::size_t peers_active = 0;     ///< peers checked (within the activation radius)
+  std::size_t lower_active = 0;     ///< of those, lower-ranked peers (avoid_lower_ranked)
+  std::size_t peers_ignored = 0;    ///< lower-ranked (without avoid_lower_ranked), or out of range
   std::size_t candidates = 0;       ///< candidates checked
   std::size_t cylinder_checks = 0;  ///< cylinder pairs tested
   std::size_t conflicts = 0;        ///< candidates rejected
