@@ -15,5 +15,13 @@ if(TRUE)
   target_link_libraries(test_relay_dds PRIVATE speleo_test_support GTest::gtest_main speleo::relay_core
                                                nlohmann_json::nlohmann_json speleo_warnings)
   add_dependencies(test_relay_dds speleo-relay)
-  gtest_discover_tests(test_relay_dds DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "relay;integration" TIMEOUT 120)
+  speleo_discover_tests(test_relay_dds LABELS relay integration TIMEOUT 120)
 endif()
+
+# The whole chain (relay_mission_test.cpp): speleo-mission runs the relay mission's robots, mothership, relay
+# and Earth station; the checker replays the mothership's journal (mothership_core) against Earth's map.
+add_executable(test_relay_mission "${CMAKE_CURRENT_SOURCE_DIR}/mission/relay_mission_test.cpp")
+target_link_libraries(test_relay_mission PRIVATE speleo_test_support GTest::gtest_main speleo::mothership_core
+                                                 speleo::io nlohmann_json::nlohmann_json speleo_warnings)
+add_dependencies(test_relay_mission speleo-mission speleo-robot speleo-mothership speleo-relay)
+speleo_discover_tests(test_relay_mission LABELS relay integration TIMEOUT 180)
