@@ -3,6 +3,7 @@
 
 #include "speleo/robot_agent/keyframe_publisher.hpp"
 
+#include <algorithm>
 #include <stdexcept>
 
 #include "speleo/idl/speleoPubSubTypes.h"
@@ -36,9 +37,21 @@ KeyframePublisher::KeyframePublisher(qos::Participant& participant, const Keyfra
     throw std::runtime_error("keyframe publisher: could not create the data writer (profile " +
                              std::string(idl::kKeyframes.writer_profile) + ")");
   }
+  if (options_.pacing) {
+    pacer_ = std::make_unique<qos::LinkPacer>(*options_.pacing);  // throws on bad options
+    sender_ = std::thread([this] { send_loop(); });
+  }
 }
 
 KeyframePublisher::~KeyframePublisher() {
+  if (sender_.joinable()) {
+    {
+      const std::lock_guard lock(queue_mutex_);
+      stop_ = true;
+    }
+    queue_cv_.notify_all();
+    sender_.join();
+  }
   publisher_->delete_contained_entities();
   participant_.get().delete_publisher(publisher_);
 }
@@ -50,6 +63,34 @@ bool KeyframePublisher::publish(const gmm::KeyframeGmm& kf) {
 
 bool KeyframePublisher::publish_message(const speleo::Keyframe& msg) {
   next_sequence_ = msg.sequence_number() + 1;
+  if (!pacer_) return write_now(msg);
+  {
+    const std::lock_guard lock(queue_mutex_);
+    queue_.push_back(msg);
+  }
+  queue_cv_.notify_all();
+  return true;
+}
+
+void KeyframePublisher::send_loop() {
+  std::unique_lock lock(queue_mutex_);
+  for (;;) {
+    queue_cv_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+    if (stop_) return;  // what is still queued is dropped (stats().queued said so)
+    speleo::Keyframe msg = std::move(queue_.front());
+    queue_.pop_front();
+    sending_ = true;
+    lock.unlock();
+    // The slot is on the pacer's clock; the wait is bounded by the queue ahead, not by luck.
+    (void)pacer_->wait_for_slot(options_.wire_cost.of(speleo::Keyframe::getCdrSerializedSize(msg) + 4));
+    (void)write_now(msg);  // counted either way
+    lock.lock();
+    sending_ = false;
+    queue_cv_.notify_all();
+  }
+}
+
+bool KeyframePublisher::write_now(const speleo::Keyframe& msg) {
   // write() takes a non-const pointer but does not modify the sample.
   if (!writer_->write(const_cast<speleo::Keyframe*>(&msg))) {
     ++failures_;
@@ -65,6 +106,13 @@ KeyframePublisherStats KeyframePublisher::stats() const {
   s.keyframes_published = published_;
   s.bytes_published = bytes_;
   s.write_failures = failures_;
+  if (pacer_) {
+    {
+      const std::lock_guard lock(queue_mutex_);
+      s.queued = queue_.size() + (sending_ ? 1 : 0);
+    }
+    s.paced_wire_bytes = pacer_->bytes_released();
+  }
   s.events = listener_.events();
   return s;
 }
@@ -75,7 +123,15 @@ bool KeyframePublisher::wait_for_readers(int readers, std::chrono::milliseconds 
 }
 
 bool KeyframePublisher::wait_for_acknowledgments(std::chrono::milliseconds timeout) const {
-  return writer_->wait_for_acknowledgments(to_duration(timeout)) == ReturnCode_t::RETCODE_OK;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  if (pacer_) {
+    std::unique_lock lock(queue_mutex_);
+    if (!queue_cv_.wait_until(lock, deadline, [this] { return queue_.empty() && !sending_; })) return false;
+  }
+  const auto left =
+      std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+  return writer_->wait_for_acknowledgments(to_duration(std::max(left, std::chrono::milliseconds(0)))) ==
+         ReturnCode_t::RETCODE_OK;
 }
 
 }  // namespace speleo::robot_agent

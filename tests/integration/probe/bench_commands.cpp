@@ -167,6 +167,20 @@ void write_results(const BenchOptions& o, const nlohmann::json& results) {
   return j;
 }
 
+/// The most bytes (column @p column of [t_ms, ip_bytes, payload_bytes]) that arrived within any window of
+/// @p window_ms (sliding: every window that starts at an arrival, i.e. the maximum over all windows).
+[[nodiscard]] double sliding_max(const nlohmann::json& arrivals, double window_ms, std::size_t column) {
+  double best = 0.0, sum = 0.0;
+  std::size_t lo = 0;
+  for (std::size_t hi = 0; hi < arrivals.size(); ++hi) {
+    sum += arrivals[hi][column].get<double>();
+    while (arrivals[hi][0].get<double>() - arrivals[lo][0].get<double>() >= window_ms)
+      sum -= arrivals[lo++][column].get<double>();
+    best = std::max(best, sum);
+  }
+  return best;
+}
+
 }  // namespace
 
 int bench_latency(const BenchOptions& o) {
@@ -231,6 +245,9 @@ int bench_throughput(const BenchOptions& o) {
         {"link_budget_period_ms", o.link_budget_period_ms},
         {"link_mtu_bytes", o.link_mtu_bytes},
         {"budget_bytes_per_s", budget_bps},
+        {"pace", o.pace},
+        {"fc_factor", o.fc_factor},
+        {"pace_jitter_ms", o.pace_jitter_ms},
         {"window_ms", o.window_ms},
         {"domain_id", o.domain_id}}},
       {"target", "every window and the whole run: ip_bytes within 5 % below the budget, never above"}};
@@ -241,11 +258,14 @@ int bench_throughput(const BenchOptions& o) {
     if (t != "udp") throw std::invalid_argument("bench-throughput counts UDP datagrams: --transports udp");
     // ~ 4.1 KB per K = 100 keyframe at budget_bps, with margin.
     const double timeout_s = static_cast<double>(o.count) * 6000.0 / budget_bps + 30.0;
-    const PairRun run = run_pair(
-        o, t, domain++, {"--count-wire", "--window-ms", std::to_string(o.window_ms)},
-        {"--link-budget-bytes", std::to_string(o.link_budget_bytes), "--link-budget-period-ms",
-         std::to_string(o.link_budget_period_ms), "--link-mtu-bytes", std::to_string(o.link_mtu_bytes)},
-        timeout_s);
+    std::vector<std::string> pub_extra = {"--link-budget-bytes",     std::to_string(o.link_budget_bytes),
+                                          "--link-budget-period-ms", std::to_string(o.link_budget_period_ms),
+                                          "--link-mtu-bytes",        std::to_string(o.link_mtu_bytes)};
+    if (o.pace)
+      pub_extra.insert(pub_extra.end(), {"--pace", "--fc-factor", std::to_string(o.fc_factor),
+                                         "--pace-jitter-ms", std::to_string(o.pace_jitter_ms)});
+    const PairRun run = run_pair(o, t, domain++, {"--count-wire", "--window-ms", std::to_string(o.window_ms)},
+                                 pub_extra, timeout_s);
     nlohmann::json r = {{"ok", run.ok}, {"conditions", run.conditions}};
     if (run.ok) {
       const nlohmann::json& wire = run.receiver["wire"];
@@ -260,6 +280,10 @@ int bench_throughput(const BenchOptions& o) {
       r["total"] = wire["total"];
       r["ip"] = window_stats(w, o.window_ms, budget_bps, 0);
       r["payload"] = window_stats(w, o.window_ms, budget_bps, 1);
+      r["ip_sliding_max_ratio"] =
+          sliding_max(wire["arrivals"], o.window_ms, 1) / (o.window_ms / 1000.0) / budget_bps;
+      r["payload_sliding_max_ratio"] =
+          sliding_max(wire["arrivals"], o.window_ms, 2) / (o.window_ms / 1000.0) / budget_bps;
       r["ip_per_budget_period"] =
           window_stats(wp, static_cast<double>(o.link_budget_period_ms), budget_bps, 0);
       nlohmann::json per_window = nlohmann::json::array();
@@ -267,6 +291,7 @@ int bench_throughput(const BenchOptions& o) {
       r["windows_ip_payload_bytes"] = per_window;
       const nlohmann::json& ip = r["ip"];
       const bool met = !w.empty() && ip["max_ratio"].get<double>() <= 1.0 &&
+                       r["ip_sliding_max_ratio"].get<double>() <= 1.0 &&
                        ip["min_ratio"].get<double>() >= 0.95 && ip["whole_ratio"].get<double>() >= 0.95;
       r["target_met"] = met;
       all_met = all_met && met;

@@ -28,6 +28,11 @@ struct PublishKeyframesOptions {
   std::uint32_t link_budget_bytes = 0;
   std::uint64_t link_budget_period_ms = 100;
   std::uint32_t link_mtu_bytes = 0;  ///< qos::LinkBudget::mtu_bytes (0: Fast DDS defaults)
+  /// With a link budget: pace writes with a qos::LinkPacer at the budget (1 s window), and keep the Fast DDS
+  /// flow controller only as a hard bound above it (fc_factor x the budget, per 1 s period).
+  bool pace = false;
+  double fc_factor = 1.1;
+  double pace_jitter_ms = 10.0;
 };
 
 struct ReceiveKeyframesOptions {
@@ -53,6 +58,9 @@ struct BenchOptions {
   std::uint32_t link_budget_bytes = 3125;
   std::uint64_t link_budget_period_ms = 100;
   std::uint32_t link_mtu_bytes = 0;
+  bool pace = false;  ///< PublishKeyframesOptions::pace
+  double fc_factor = 1.1;
+  double pace_jitter_ms = 10.0;
   double window_ms = 1000.0;
   std::filesystem::path output;
   std::filesystem::path work_dir = "/tmp";

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iostream>
 #include <mutex>
+#include <optional>
 #include <stdexcept>
 #include <thread>
 
@@ -62,13 +63,31 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   if (!o.dump.empty()) dump.open(o.dump, std::ios::trunc);
 
   qos::ParticipantOptions part = participant_options(o.common, "probe-keyframe-pub");
-  if (o.link_budget_bytes > 0)
+  const double budget_bps =
+      static_cast<double>(o.link_budget_bytes) * 1000.0 / static_cast<double>(o.link_budget_period_ms);
+  std::optional<qos::LinkPacerOptions> pacing;
+  qos::WireCost wire_cost;
+  if (o.link_budget_bytes > 0 && o.pace) {
+    // The pacer holds the budget; the flow controller stays as a hard bound above it (1 s period, so a
+    // sample is never cut to a 100 ms budget's size and its period stretch costs ~1 %, not 4-33 %).
+    part.link_budget = qos::LinkBudget{static_cast<std::uint32_t>(std::ceil(o.fc_factor * budget_bps)), 1000,
+                                       o.link_mtu_bytes};
+    if (o.link_mtu_bytes > 0)
+      wire_cost.fragment_payload_bytes = o.link_mtu_bytes - wire_cost.per_datagram_bytes;
+    qos::LinkPacerOptions po;
+    po.bytes_per_second = budget_bps;
+    po.jitter_margin = std::chrono::milliseconds(std::llround(o.pace_jitter_ms));
+    pacing = po;
+  } else if (o.link_budget_bytes > 0) {
     part.link_budget = qos::LinkBudget{o.link_budget_bytes, o.link_budget_period_ms, o.link_mtu_bytes};
+  }
   qos::Participant participant(part);
   robot_agent::KeyframePublisherOptions popt;
   popt.robot_id = o.common.robot_id;
   popt.encoding.compact = o.compact;
   popt.use_link_budget = o.link_budget_bytes > 0;
+  popt.pacing = pacing;
+  popt.wire_cost = wire_cost;
   KeyframePublisher publisher(participant, popt);
 
   nlohmann::json report = {{"role", "publish-keyframes"}, {"transport", o.common.transport}};
@@ -102,6 +121,8 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   if (part.link_budget)
     report["flow_controller_bytes_per_period"] =
         qos::make_flow_controller(*part.link_budget)->max_bytes_per_period;
+  report["paced"] = pacing.has_value();
+  report["paced_wire_bytes"] = s.paced_wire_bytes;
   report["matched_readers"] = s.events.matched_readers;
   if (!o.ready.empty()) write_file_atomically(o.ready, report.dump());
   if (o.hold_s > 0) report["stopped_by_signal"] = wait_for_stop_signal(seconds(o.hold_s));

@@ -38,6 +38,9 @@ int main(int argc, char** argv) {
   pub->add_option("--link-budget-bytes", pk.link_budget_bytes, "0 = no flow controller");
   pub->add_option("--link-budget-period-ms", pk.link_budget_period_ms);
   pub->add_option("--link-mtu-bytes", pk.link_mtu_bytes, "0 = Fast DDS defaults");
+  pub->add_flag("--pace", pk.pace, "pace writes with a LinkPacer; flow controller as a bound above");
+  pub->add_option("--fc-factor", pk.fc_factor)->check(CLI::Range(1.0, 4.0));
+  pub->add_option("--pace-jitter-ms", pk.pace_jitter_ms)->check(CLI::Range(0.0, 500.0));
 
   speleo::probe::ReceiveKeyframesOptions rk;
   CLI::App* sub = app.add_subcommand("receive-keyframes", "receive and validate keyframes");
@@ -68,6 +71,9 @@ int main(int argc, char** argv) {
     cmd->add_option("--link-budget-period-ms", b->link_budget_period_ms);
     cmd->add_option("--link-mtu-bytes", b->link_mtu_bytes);
     cmd->add_option("--window-ms", b->window_ms);
+    cmd->add_flag("--pace", b->pace);
+    cmd->add_option("--fc-factor", b->fc_factor)->check(CLI::Range(1.0, 4.0));
+    cmd->add_option("--pace-jitter-ms", b->pace_jitter_ms)->check(CLI::Range(0.0, 500.0));
     cmd->add_option("--work-dir", b->work_dir);
     cmd->add_option("--output", b->output, "results file (JSON)")->required();
   }

@@ -4,13 +4,20 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 
 #include "speleo/idl/keyframe_message.hpp"
 #include "speleo/qos/event_counters.hpp"
+#include "speleo/qos/link_pacer.hpp"
 #include "speleo/qos/participant.hpp"
 
 namespace speleo::robot_agent {
@@ -21,13 +28,20 @@ struct KeyframePublisherOptions {
   /// Publish through the participant's link-budget flow controller (asynchronously). Requires the
   /// participant's options to carry a link budget.
   bool use_link_budget = false;
+  /// When set, samples are paced in front of the writer (qos::LinkPacer, issue 4): publish_message() queues
+  /// the sample and a sender thread writes it once its wire cost (wire_cost) fits the budget. The Fast DDS
+  /// flow controller, if used, is then only a hard bound above the pacer.
+  std::optional<qos::LinkPacerOptions> pacing;
+  qos::WireCost wire_cost;
 };
 
 /// @brief Counters of a publisher (a snapshot).
 struct KeyframePublisherStats {
   std::uint64_t keyframes_published = 0;
-  std::uint64_t bytes_published = 0;  ///< serialized payload bytes (CDR, with encapsulation) handed to DDS
-  std::uint64_t write_failures = 0;   ///< write() calls that returned an error (history full, ...)
+  std::uint64_t bytes_published = 0;   ///< serialized payload bytes (CDR, with encapsulation) handed to DDS
+  std::uint64_t write_failures = 0;    ///< write() calls that returned an error (history full, ...)
+  std::uint64_t queued = 0;            ///< paced: samples waiting for their slot
+  std::uint64_t paced_wire_bytes = 0;  ///< paced: wire cost (WireCost) of the samples released
   qos::WriterEvents events;
 };
 
@@ -46,7 +60,8 @@ class KeyframePublisher {
   /// failure) when DDS refuses the write; the sequence number is consumed either way, so receivers see
   /// the gap. @throws std::invalid_argument when @p kf cannot be converted.
   [[nodiscard]] bool publish(const gmm::KeyframeGmm& kf);
-  /// @brief Writes a prepared message as is (robot id and sequence number are the caller's).
+  /// @brief Writes a prepared message as is (robot id and sequence number are the caller's). Paced: queues
+  /// it and returns true; a failed write is then counted in stats().write_failures.
   [[nodiscard]] bool publish_message(const speleo::Keyframe& msg);
 
   /// The sequence number publish() will use next.
@@ -56,7 +71,8 @@ class KeyframePublisher {
 
   /// Waits until at least @p readers readers are matched. Returns whether they are.
   [[nodiscard]] bool wait_for_readers(int readers, std::chrono::milliseconds timeout) const;
-  /// Waits until every matched reader acknowledged every keyframe written. Returns whether they did.
+  /// Waits until every queued keyframe is written (paced) and every matched reader acknowledged every
+  /// keyframe written. Returns whether they did.
   [[nodiscard]] bool wait_for_acknowledgments(std::chrono::milliseconds timeout) const;
 
  private:
@@ -70,6 +86,17 @@ class KeyframePublisher {
   std::atomic<std::uint64_t> published_{0};
   std::atomic<std::uint64_t> bytes_{0};
   std::atomic<std::uint64_t> failures_{0};
+
+  [[nodiscard]] bool write_now(const speleo::Keyframe& msg);
+  void send_loop();
+  // Pacing (options_.pacing): FIFO of samples waiting for the pacer, drained by sender_.
+  std::unique_ptr<qos::LinkPacer> pacer_;
+  mutable std::mutex queue_mutex_;
+  mutable std::condition_variable queue_cv_;
+  std::deque<speleo::Keyframe> queue_;
+  bool sending_ = false;  // the sender holds a sample taken from queue_
+  bool stop_ = false;
+  std::thread sender_;  // last: started after everything it uses
 };
 
 }  // namespace speleo::robot_agent
