@@ -6,7 +6,7 @@
 ///
 /// Committed motion. At every moment the robot follows a committed motion: a primitive started at a known
 /// time followed by its stopping primitive, then hover where that stops. Both were collision-checked on
-/// the grid (and against the higher-ranked peers' shared trajectories) when they were committed. At the
+/// the grid (and against the peers' shared trajectories: inter_robot.hpp) when they were committed. At the
 /// start the committed motion is the stopping primitive from the start state.
 ///
 /// Replanning. replan() plans from the state the robot is in now (state()), with the team clock as the
