@@ -89,8 +89,8 @@ TEST(LinkFault, TenPercentLossAnd200msDelayLoseNoKeyframe) {
 // back the mothership still held 4. The same scenario run by hand drained all 36 within 4 s of the link
 // coming back. Suspect: after the 3 s lease expired on both sides, re-discovery through the discovery
 // server, or the transient-local resend once the writer matches again. Run it alone with
-//   ctest -R SixtySecondOutage   (ctest runs it: --gtest_also_run_disabled_tests)
-// and fix before enabling it again.
+//   build/tests/multihost/test_multihost_fault --gtest_also_run_disabled_tests --gtest_filter='*Outage*'
+// and fix it before enabling it again.
 TEST(LinkFault, DISABLED_SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
   if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
   ScratchDir dir;
