@@ -3,16 +3,21 @@ include(GoogleTest)
 # gtest_discover_tests(... PROPERTIES LABELS "a;b" TIMEOUT t) flattens the list: only "a" is kept and the
 # rest (TIMEOUT included) turns into bogus property names. speleo_discover_tests sets the labels from a
 # ctest include file over the discovered test list instead, so every label and the timeout hold.
-#   speleo_discover_tests(TARGET LABELS a b ... [TIMEOUT seconds])
+#   speleo_discover_tests(TARGET LABELS a b ... [TIMEOUT seconds] [LOCK name])
+# LOCK: a ctest RESOURCE_LOCK, so tests sharing it never run at the same time under ctest -j.
 function(speleo_discover_tests target)
-  cmake_parse_arguments(D "" "TIMEOUT" "LABELS" ${ARGN})
+  cmake_parse_arguments(D "" "TIMEOUT;LOCK" "LABELS" ${ARGN})
   if(NOT D_TIMEOUT)
     set(D_TIMEOUT 600)
   endif()
   gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 TEST_LIST ${target}_TESTS
                        PROPERTIES TIMEOUT ${D_TIMEOUT})
   set(file "${CMAKE_CURRENT_BINARY_DIR}/${target}_labels.cmake")
-  file(WRITE "${file}" "if(${target}_TESTS)\n  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${D_LABELS}\")\nendif()\n")
+  set(lock "")
+  if(D_LOCK)
+    set(lock " RESOURCE_LOCK ${D_LOCK}")
+  endif()
+  file(WRITE "${file}" "if(${target}_TESTS)\n  set_tests_properties(\${${target}_TESTS} PROPERTIES LABELS \"${D_LABELS}\"${lock})\nendif()\n")
   set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${file}")
 endfunction()
 
