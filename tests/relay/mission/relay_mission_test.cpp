@@ -16,6 +16,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <iostream>
 #include <map>
 #include <string>
 #include <vector>
@@ -106,9 +107,30 @@ void check_accounting(const json& relay, const json& earth) {
   EXPECT_TRUE(earth.at("decode_errors").empty()) << earth.dump(2);
 }
 
+/// The last `max_chars` characters of a file, or a line saying it is absent.
+std::string tail_of(const std::filesystem::path& p, std::size_t max_chars = 3000) {
+  if (!std::filesystem::exists(p)) return "(" + p.string() + " absent)\n";
+  const std::string text = read_file(p);
+  return text.size() <= max_chars ? text : "..." + text.substr(text.size() - max_chars);
+}
+
+/// On a failure, what each process of the mission said (the logs live in a scratch folder that goes away).
+struct LogsOnFailure {
+  std::filesystem::path out;
+  ~LogsOnFailure() {
+    if (!::testing::Test::HasFailure()) return;
+    std::cout << "---- mission.json\n" << tail_of(out / "mission.json");
+    for (const char* log : {"mothership/mothership.log", "relay.log", "earth.log", "robots/1/robot.log",
+                            "robots/2/robot.log", "robots/1/stats.json", "robots/2/stats.json"}) {
+      std::cout << "---- " << log << "\n" << tail_of(out / log) << "\n";
+    }
+  }
+};
+
 TEST(RelayMission, EarthMapEqualsTheMothershipsForWhatTheLinkDeliveredAndEveryByteIsAccounted) {
   ScratchDir dir;
   const std::filesystem::path out = dir / "mission";
+  const LogsOnFailure logs{out};
   const std::filesystem::path file = source_dir() / "deploy" / "missions" / "two-robot-cave-relay.yaml";
   const CommandResult r = run_command({mission_bin().string(), "run", file.string(), "--output", out.string(),
                                        "--domain", "105", "--transport", "udp", "--duration", "40"},
