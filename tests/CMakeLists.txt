@@ -74,7 +74,7 @@ if(TARGET test_unit_occupancy)
 endif()
 
 # Planning (issue 8): primitives, collision checks, CSQMI, MCTS, inter-robot checks.
-speleo_test_suite(unit/planning LIBS speleo::planning)
+speleo_test_suite(unit/planning LIBS speleo::planning speleo::io yaml-cpp)
 # LinkPacer (qos/, no DDS entities): pure timing computations.
 speleo_test_suite(unit/qos LIBS speleo::qos)
 
