@@ -75,6 +75,8 @@ endif()
 
 # Planning (issue 8): primitives, collision checks, CSQMI, MCTS, inter-robot checks.
 speleo_test_suite(unit/planning LIBS speleo::planning speleo::io yaml-cpp)
+# Robot agent pieces without DDS entities: the motion timeline, trajectories to and from the wire.
+speleo_test_suite(unit/robot_agent LIBS speleo::robot_agent)
 # LinkPacer (qos/, no DDS entities): pure timing computations.
 speleo_test_suite(unit/qos LIBS speleo::qos)
 

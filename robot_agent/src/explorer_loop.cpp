@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "speleo/io/atomic_file.hpp"
+#include "speleo/robot_agent/plan_lateness.hpp"
 
 namespace speleo::robot_agent {
 namespace {
@@ -117,17 +118,6 @@ void ExplorerLoop::record(double team_now) {
   flown_.push_back(sample);
 }
 
-std::vector<planning::FlatState> ExplorerLoop::committed_states(double from) const {
-  std::vector<planning::FlatState> out;
-  const double rest = motion_->rest_time();
-  const double step = 0.1;  // team seconds: the primitives' own sample spacing
-  for (double t = from; t < rest && out.size() + 1 < speleo::MAX_TRAJECTORY_WAYPOINTS; t += step) {
-    out.push_back(motion_->state_at(t));
-  }
-  out.push_back(motion_->state_at(std::max(from, rest)));  // where it comes to rest (and hovers)
-  return out;
-}
-
 void ExplorerLoop::cycle(double team_now) {
   const double ahead = team_now + options_.planner.lead_s;
   if (ahead > explorer_.time()) (void)explorer_.advance(ahead - explorer_.time());
@@ -138,6 +128,7 @@ void ExplorerLoop::cycle(double team_now) {
     return;
   }
   const std::vector<planning::PeerTrajectory> peers = exchange_.peers();
+  const double oldest_slot = explorer_.next_replan_time();
   const auto wall0 = Clock::now();
   const double cpu0 = thread_cpu_ms();
   const planning::ExplorerCycle& c =
@@ -146,9 +137,14 @@ void ExplorerLoop::cycle(double team_now) {
   const double wall_ms = std::chrono::duration<double, std::milli>(Clock::now() - wall0).count();
   const double done = options_.clock.now();
   if (c.adopted) motion_->commit(explorer_.committed_primitive(), explorer_.committed_stopping());
-  (void)exchange_.publish(committed_states(done));  // every cycle: the deadline (1 s) sees a live planner
+  // Every cycle, so the 1 s deadline sees a live planner; samples 0.1 s apart (the primitives' spacing).
+  (void)exchange_.publish(sample_committed(*motion_, done, 0.1, speleo::MAX_TRAJECTORY_WAYPOINTS));
   const std::lock_guard lock(mutex_);
   if (c.adopted && done > ahead) ++late_;
+  const PlanRound round =
+      plan_round(oldest_slot, options_.planner.explorer.planner.replan_period, explorer_.time(), done);
+  lateness_s_.push_back(round.lateness_s);
+  skipped_slots_ += round.skipped;
   plan_wall_ms_.push_back(wall_ms);
   plan_cpu_ms_.push_back(cpu_ms);
   explorer_stats_ = explorer_.stats();
@@ -185,6 +181,15 @@ nlohmann::json ExplorerLoop::stats_json() const {
       {"robot_radius", options_.planner.explorer.inter_robot.robot_radius},
       {"plan_wall_ms", summary(plan_wall_ms_)},
       {"plan_cpu_ms", summary(plan_cpu_ms_)},
+      // Each round against its 1 Hz slot (plan_lateness.hpp), team seconds.
+      {"plan_lateness_s",
+       {{"count", lateness_s_.size()},
+        {"p50", percentile(lateness_s_, 0.5)},
+        {"p99", percentile(lateness_s_, 0.99)},
+        {"max", lateness_s_.empty() ? 0.0 : *std::max_element(lateness_s_.begin(), lateness_s_.end())}}},
+      {"plan_slots_skipped", skipped_slots_},
+      {"replan_period_s", options_.planner.explorer.planner.replan_period},
+      {"lead_s", options_.planner.lead_s},
       {"flown_file", "flown.csv"},
   };
 }

@@ -3,7 +3,10 @@
 
 #include "speleo/robot_agent/motion_timeline.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace speleo::robot_agent {
 
@@ -55,6 +58,23 @@ double MotionTimeline::rest_time() const {
   const std::lock_guard lock(mutex_);
   if (current_.hover) return -std::numeric_limits<double>::infinity();
   return current_.stopping.start().time + current_.stopping.duration();
+}
+
+std::vector<planning::FlatState> sample_committed(const MotionTimeline& motion, double from, double step,
+                                                  std::size_t max_states) {
+  if (!(step > 0.0) || !std::isfinite(step))
+    throw std::invalid_argument("sample_committed: step must be > 0");
+  if (max_states == 0) throw std::invalid_argument("sample_committed: max_states must be >= 1");
+  std::vector<planning::FlatState> out;
+  const double rest = motion.rest_time();
+  // k-th sample at from + k step (no accumulated rounding), strictly before the rest time.
+  for (std::size_t k = 0; out.size() + 1 < max_states; ++k) {
+    const double t = from + static_cast<double>(k) * step;
+    if (!(t < rest)) break;
+    out.push_back(motion.state_at(t));
+  }
+  out.push_back(motion.state_at(std::max(from, rest)));  // where it comes to rest (and hovers)
+  return out;
 }
 
 }  // namespace speleo::robot_agent

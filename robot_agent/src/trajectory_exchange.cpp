@@ -3,6 +3,8 @@
 
 #include "speleo/robot_agent/trajectory_exchange.hpp"
 
+#include "speleo/robot_agent/trajectory_wire.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -39,21 +41,8 @@ TrajectoryExchange::~TrajectoryExchange() {
 }
 
 bool TrajectoryExchange::publish(const std::vector<planning::FlatState>& states) {
-  if (states.empty() || states.size() > speleo::MAX_TRAJECTORY_WAYPOINTS)
-    throw std::invalid_argument("trajectory: 1.." + std::to_string(speleo::MAX_TRAJECTORY_WAYPOINTS) +
-                                " waypoints, got " + std::to_string(states.size()));
-  speleo::PlannedTrajectory msg;
-  msg.robot_id(own_id_);
-  const std::uint64_t stamp = clock_.to_unix_ns(states.front().time);
-  msg.stamp_ns(stamp);
-  for (const planning::FlatState& s : states) {
-    speleo::Waypoint w;
-    w.pose(s.body_pose().to_wire());
-    w.time_from_start_s(static_cast<float>((s.time - states.front().time) / clock_.scale));
-    msg.waypoints().push_back(w);
-  }
   const std::lock_guard lock(mutex_);
-  msg.sequence_number(sequence_);
+  const speleo::PlannedTrajectory msg = trajectory_to_wire(states, own_id_, sequence_, clock_);
   const bool ok = writer_->write(msg);
   if (ok) {
     ++sequence_;
@@ -67,28 +56,16 @@ bool TrajectoryExchange::publish(const std::vector<planning::FlatState>& states)
 void TrajectoryExchange::on_trajectory(const speleo::PlannedTrajectory& msg) {
   if (msg.robot_id() == own_id_) return;
   const auto peer = peers_.find(msg.robot_id());
-  bool valid = peer != peers_.end() && !msg.waypoints().empty();
-  std::vector<planning::TimedPosition> trajectory;
-  const double t0 = clock_.from_unix_ns(msg.stamp_ns());
-  for (const speleo::Waypoint& w : msg.waypoints()) {
-    if (!valid) break;
-    const double t = t0 + static_cast<double>(w.time_from_start_s()) * clock_.scale;
-    if (!finite_pose(w.pose()) || !std::isfinite(w.time_from_start_s()) ||
-        (!trajectory.empty() && t < trajectory.back().time)) {
-      valid = false;
-      break;
-    }
-    const geometry::Pose own = peer->second.to_own_frame * geometry::Pose::from_wire(w.pose());
-    trajectory.push_back({t, own.translation()});
-  }
+  std::optional<std::vector<planning::TimedPosition>> trajectory;
+  if (peer != peers_.end()) trajectory = trajectory_from_wire(msg, peer->second.to_own_frame, clock_);
   const std::lock_guard lock(mutex_);
-  if (!valid) {
+  if (!trajectory) {
     ++stats_.rejected;
     return;
   }
   ++stats_.received;
   ++stats_.received_by_peer[msg.robot_id()];
-  tracks_[msg.robot_id()].trajectory = std::move(trajectory);
+  tracks_[msg.robot_id()].trajectory = std::move(*trajectory);
 }
 
 void TrajectoryExchange::on_odometry(const speleo::Odometry& msg) {

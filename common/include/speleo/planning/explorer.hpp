@@ -77,6 +77,9 @@ class Explorer {
 
   /// Whether a planning cycle is due (the first at once, then every replan_period).
   [[nodiscard]] bool replan_due() const { return time_ >= next_replan_ - 1e-9; }
+  /// The oldest planning slot not yet served (start time + k replan_period; a replan serves every slot up
+  /// to the clock).
+  [[nodiscard]] double next_replan_time() const { return next_replan_; }
   /// One planning cycle at the current state on @p grid (the robot's local grid, same frame as the
   /// peers' trajectories), with the inter-robot check against @p peers; random choices from @p seed.
   const ExplorerCycle& replan(const occupancy::OccupancyGrid& grid, const std::vector<PeerTrajectory>& peers,

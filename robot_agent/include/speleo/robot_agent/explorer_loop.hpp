@@ -14,7 +14,8 @@
 /// takes longer than lead_s is counted late (its start is then already past and the robot's reported pose
 /// moves by the difference of the two motions over the overrun). When no safe plan exists the committed
 /// motion is kept: the robot finishes its primitive and stops. After duration_s of team time it plans no more
-/// and comes to rest.
+/// and comes to rest. Each round's lateness against its 1 Hz slot (plan_lateness.hpp) goes into stats.json
+/// (`plan_lateness_s`: p50, p99, max; `plan_slots_skipped`).
 
 #include <atomic>
 #include <condition_variable>
@@ -77,7 +78,6 @@ class ExplorerLoop {
   void run_recorder();
   void record(double team_now);
   void cycle(double team_now);
-  [[nodiscard]] std::vector<planning::FlatState> committed_states(double from) const;
 
   ExplorerLoopOptions options_;
   std::shared_ptr<MotionTimeline> motion_;
@@ -95,6 +95,8 @@ class ExplorerLoop {
   std::uint64_t late_ = 0, waits_for_map_ = 0;
   bool finished_ = false;
   std::vector<double> plan_wall_ms_, plan_cpu_ms_;
+  std::vector<double> lateness_s_;  // each round against its slot (plan_lateness.hpp)
+  std::uint64_t skipped_slots_ = 0;
   planning::ExplorerStats explorer_stats_;
   std::thread thread_;
   std::thread recorder_;

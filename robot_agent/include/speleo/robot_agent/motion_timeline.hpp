@@ -8,7 +8,9 @@
 /// A plan committed at cycle time t starts at t + lead (planner_config.hpp): before its start the robot
 /// is still on the previous motion, which the timeline keeps for those times.
 
+#include <cstddef>
 #include <mutex>
+#include <vector>
 
 #include "speleo/planning/flat_state.hpp"
 #include "speleo/planning/motion_primitive.hpp"
@@ -39,5 +41,13 @@ class MotionTimeline {
   mutable std::mutex mutex_;
   Motion previous_, current_;
 };
+
+/// The committed motion of @p motion from team time @p from on, as shared with peers: a state every
+/// @p step seconds while it moves (from, from + step, ... before its rest time), then the state where it
+/// comes to rest (at the rest time, or at @p from when it already rests). At most @p max_states states
+/// (>= 1): a longer motion is cut short, and the rest state is still the last.
+/// @throws std::invalid_argument when @p step <= 0 or @p max_states is 0.
+[[nodiscard]] std::vector<planning::FlatState> sample_committed(const MotionTimeline& motion, double from,
+                                                                double step, std::size_t max_states);
 
 }  // namespace speleo::robot_agent
