@@ -46,6 +46,7 @@ void add_udp_transport(const ParticipantOptions& options, DomainParticipantQos& 
   udp->interfaceWhiteList = t.interface_whitelist;
   udp->receiveBufferSize = t.receive_buffer_bytes;
   udp->sendBufferSize = t.send_buffer_bytes;
+  udp->maxInitialPeersRange = t.max_initial_peers_range;
   if (options.link_budget && options.link_budget->mtu_bytes > 0)
     udp->maxMessageSize = options.link_budget->mtu_bytes - kUdpIpHeaderBytes;
   if (options.wrap_udp_transport) {
@@ -107,6 +108,8 @@ void TransportOptions::validate() const {
     refuse("transport.receive_buffer_bytes", "must be 0 (system default) or at least 65536");
   if (send_buffer_bytes != 0 && send_buffer_bytes < 65536)
     refuse("transport.send_buffer_bytes", "must be 0 (system default) or at least 65536");
+  if (max_initial_peers_range < 1 || max_initial_peers_range > 120)
+    refuse("transport.max_initial_peers_range", "must be in 1..120");
   if (shm_segment_bytes < 512u * 1024u) refuse("transport.shm_segment_bytes", "must be at least 524288");
 }
 

@@ -5,6 +5,8 @@
 #include <signal.h>
 
 #include <iostream>
+#include <memory>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -68,6 +70,43 @@ TEST_P(KeyframesArrive, EveryKeyframeArrivesBitExactAndInOrder) {
 INSTANTIATE_TEST_SUITE_P(Transports, KeyframesArrive,
                          ::testing::Values(DdsCase{"udp", 40}, DdsCase{"shm", 41}),
                          [](const auto& info) { return case_name(info.param); });
+
+// ------------------------------------------------------------------------------------------------------------
+
+// More processes on one host than Fast DDS's default initial-peers range (4 participant ids per peer
+// address): a mission with two robots, the mothership, the relay's four participants and the Earth station
+// has 8, and in CI nobody met anybody. Five publishers (robots 1..5) and five receivers, ten participants
+// on loopback UDP: every receiver must get every robot's keyframes, so participants whose ids are both 4 or
+// more must find each other (transport.max_initial_peers_range).
+TEST(ManyProcesses, TenParticipantsOnLoopbackUdpAllFindEachOther) {
+  const DdsCase c{"udp", 157};
+  const ScratchDir dir;
+  constexpr int kRobots = 5, kCount = 3;
+  std::vector<std::unique_ptr<ChildProcess>> children;
+  for (int i = 0; i < kRobots; ++i) {
+    const std::string n = std::to_string(i);
+    children.push_back(std::make_unique<ChildProcess>(
+        probe_args("receive-keyframes", c,
+                   {"--expect", std::to_string(kRobots * kCount), "--timeout-s", "25"}),
+        dir / ("sub" + n + ".log")));
+    children.push_back(std::make_unique<ChildProcess>(
+        probe_args("publish-keyframes", c,
+                   {"--robot-id", std::to_string(i + 1), "--count", std::to_string(kCount), "--components",
+                    "10", "--wait-readers", std::to_string(kRobots), "--wait-s", "25", "--hold-s", "40"}),
+        dir / ("pub" + n + ".log")));
+  }
+  for (int i = 0; i < kRobots; ++i) {
+    ChildProcess& sub = *children[2 * i];
+    EXPECT_EQ(finish(sub, "subscriber"), 0) << "receiver " << i;
+    const nlohmann::json report = parse_report(sub.last_line());
+    ASSERT_TRUE(report.is_object()) << sub.output();
+    EXPECT_EQ(report["received"], kRobots * kCount) << "receiver " << i;
+  }
+  for (int i = 0; i < kRobots; ++i) {
+    children[2 * i + 1]->send(SIGTERM);
+    EXPECT_EQ(finish(*children[2 * i + 1], "publisher"), 0) << "publisher " << i;
+  }
+}
 
 // ------------------------------------------------------------------------------------------------------------
 

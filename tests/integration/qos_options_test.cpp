@@ -110,6 +110,11 @@ TEST(QosOptions, InvalidOptionsAreRefusedWithTheFieldNamed) {
   o = loopback(1);
   o.lease_announcement_s = 5.0;
   EXPECT_NE(error_of(o).find("dds.lease_announcement_s"), std::string::npos);
+  o = loopback(1);
+  o.transport.max_initial_peers_range = 0;
+  EXPECT_NE(error_of(o).find("transport.max_initial_peers_range"), std::string::npos);
+  o.transport.max_initial_peers_range = 121;
+  EXPECT_NE(error_of(o).find("transport.max_initial_peers_range"), std::string::npos);
   EXPECT_THROW((void)parse_transport_kind("tcp"), std::invalid_argument);
   EXPECT_EQ(parse_transport_kind("shm"), TransportKind::kShm);
 }
@@ -131,6 +136,13 @@ TEST(QosOptions, FlowControlledKeyframeWriterDeliversToAnotherParticipant) {
   EXPECT_EQ(stats.sequence_gaps, 0u);
   EXPECT_EQ(stats.peers.at(3).last_sequence, 4u);
   EXPECT_EQ(pub.stats().keyframes_published, 5u);
+}
+
+TEST(QosOptions, UdpAnnouncesItselfToTheConfiguredRangeOfParticipantsPerPeer) {
+  ParticipantOptions o = loopback(1);
+  EXPECT_EQ(o.transport.max_initial_peers_range, 32u);
+  o.transport.max_initial_peers_range = 17;
+  EXPECT_EQ(make_participant_qos(o).transport().user_transports.at(0)->maxInitialPeersRange, 17u);
 }
 
 }  // namespace

@@ -38,6 +38,12 @@ struct TransportOptions {
   std::vector<std::string> interface_whitelist = {"127.0.0.1"};
   /// UDP: unicast addresses where peers' discovery is sought (ports follow from the domain id).
   std::vector<std::string> initial_peers = {"127.0.0.1"};
+  /// UDP: how many participants per initial peer simple discovery announces itself to (Fast DDS's
+  /// maxInitialPeersRange: the well-known ports of participant ids 0..N-1). Fast DDS's default of 4 is too
+  /// few for one host running a mission: two robots, the mothership, the relay (one participant per hop and
+  /// one more) and the Earth station are 8, and two participants whose ids are both 4 or more never met.
+  /// At most 120 (the ports of a domain: 250 apart, 2 per participant).
+  std::uint32_t max_initial_peers_range = 32;
   /// UDP: socket receive buffer. The default 212 KB overflowed on a first burst of keyframes (see
   /// PLATFORM.md); 4 MiB is this host's system maximum.
   std::uint32_t receive_buffer_bytes = 4u * 1024u * 1024u;
