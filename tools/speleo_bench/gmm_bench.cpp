@@ -56,6 +56,7 @@ nlohmann::json bench_fast(const sensors::PointCloud& points, gmm::EmOptions em,
     per_seed.push_back({{"seed", em.seed},
                         {"median_ms", seed_times[seed_times.size() / 2]},
                         {"iterations", fit.iterations},
+                        {"split_merge_moves_applied", fit.split_merge_moves},
                         {"components", fit.mixture.size()},
                         {"mean_log_likelihood", ll}});
     if (s == 0) first = fit;
@@ -65,6 +66,7 @@ nlohmann::json bench_fast(const sensors::PointCloud& points, gmm::EmOptions em,
   double mean_ll = 0.0;
   for (double v : lls) mean_ll += v / static_cast<double>(lls.size());
   return {{"max_iterations", em.max_iterations},
+          {"split_merge_moves", em.split_merge_moves},
           {"median_ms", sorted_times[sorted_times.size() / 2]},
           {"mean_log_likelihood", mean_ll},
           {"min_log_likelihood", *std::min_element(lls.begin(), lls.end())},
@@ -77,6 +79,7 @@ nlohmann::json bench_resolution(const sensors::OrganisedCloud& frame, const GmmB
   const sensors::PointCloud points = frame.valid_points();
   gmm::EmOptions em;
   em.components = options.components;
+  em.split_merge_moves = options.split_merge_moves;
   nlohmann::json row{{"width", frame.width}, {"height", frame.height}, {"valid_points", points.size()}};
   gmm::FitResult fast;
   row["fast"] = bench_fast(points, em, options, fast);
@@ -101,6 +104,7 @@ nlohmann::json bench_resolution(const sensors::OrganisedCloud& frame, const GmmB
       row["fast_budget"]["median_ms"].get<double>(), row["fast_budget"]["mean_log_likelihood"].get<double>());
   if (run_reference) {
     gmm::EmOptions ref_opt = em;
+    ref_opt.split_merge_moves = 0;  // the reference is plain EM
     ref_opt.max_iterations = options.reference_iterations;
     const double t0 = thread_cpu_ms();
     const gmm::FitResult ref = gmm::fit_gmm_reference(points, ref_opt);

@@ -22,6 +22,10 @@ int main(int argc, char** argv) {
   gmm_cmd->add_option("--budget-iterations", gmm.budget_iterations, "iteration cap of the time-boxed run")
       ->check(CLI::Range(1, 1000));
   gmm_cmd->add_option("--reference-iterations", gmm.reference_iterations, "reference EM iteration cap");
+  gmm_cmd
+      ->add_option("--split-merge-moves", gmm.split_merge_moves,
+                   "fast fitter: split-and-merge moves per check (0 = off)")
+      ->check(CLI::Range(0, 64));
   gmm_cmd->add_flag("--skip-full-reference", gmm.skip_full_reference, "no reference run at full resolution");
   gmm_cmd->add_option("--output", gmm.output, "write the JSON results here");
   speleo::bench::EvaluateOptions evaluate;

@@ -32,6 +32,12 @@ void EmOptions::validate() const {
           "must be >= 1");
   require(std::isfinite(overrelaxation_max) && overrelaxation_max >= 1.0 && overrelaxation_max < 10.0,
           "overrelaxation_max", "must be in [1, 10)");
+  require(split_merge_moves >= 0, "split_merge_moves", "must be >= 0");
+  require(split_merge_first >= 1, "split_merge_first", "must be >= 1");
+  require(split_merge_every >= 1, "split_merge_every", "must be >= 1");
+  require(split_merge_last >= 0, "split_merge_last", "must be >= 0");
+  require(std::isfinite(split_merge_min_gain) && split_merge_min_gain >= 0.0, "split_merge_min_gain",
+          "must be >= 0");
   require(seeding_trials >= 1 && seeding_trials <= 64, "seeding_trials", "must be in 1..64");
 }
 

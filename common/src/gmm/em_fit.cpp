@@ -11,6 +11,7 @@
 
 #include "speleo/gmm/detail/em_estep.hpp"
 #include "speleo/gmm/detail/em_seeding.hpp"
+#include "speleo/gmm/detail/em_split_merge.hpp"
 #include "speleo/gmm/detail/point_cells.hpp"
 
 namespace speleo::gmm {
@@ -164,6 +165,15 @@ void GmmFitter::run_level(const detail::PointCells& cells, int max_iterations, E
     small_steps = small_step ? small_steps + 1 : 0;
     const bool converged = small_steps >= 2;
     previous = e.log_likelihood;
+    if (!reseeded_now && !dropped_now && split_merge_due(it, max_iterations, converged) &&
+        try_split_merge(cells, next, result)) {
+      comps = std::move(next);  // EM starts again from the moved components: plain steps, no trial
+      eta = 1.0;
+      on_trial = false;
+      small_steps = 0;
+      previous = -std::numeric_limits<double>::infinity();
+      continue;
+    }
     if (converged) {
       comps = std::move(next);
       result.converged = true;
@@ -181,6 +191,27 @@ void GmmFitter::run_level(const detail::PointCells& cells, int max_iterations, E
   }
   // The cap was reached on a trial step: its likelihood is unchecked, the plain EM update is safe.
   if (on_trial) comps.swap(fallback);
+}
+
+bool GmmFitter::split_merge_due(int it, int max_iterations, bool converged) const {
+  const EmOptions& o = options_;
+  if (o.split_merge_moves <= 0 || it + 1 < o.split_merge_first || it + o.split_merge_last >= max_iterations)
+    return false;
+  return converged || (it + 1 - o.split_merge_first) % o.split_merge_every == 0;
+}
+
+bool GmmFitter::try_split_merge(const detail::PointCells& cells, std::vector<Gaussian>& comps,
+                                FitResult& result) {
+  detail::SplitMergeOptions sm;
+  sm.max_moves = options_.split_merge_moves;
+  sm.regularisation = options_.covariance_regularisation;
+  sm.min_gain_per_point = options_.split_merge_min_gain;
+  const std::vector<detail::SplitMergeMove> moves =
+      detail::plan_split_merge(cells, ws_->estep.assignment(), comps, sm);
+  if (moves.empty()) return false;
+  detail::apply_split_merge(moves, comps);
+  result.split_merge_moves += static_cast<int>(moves.size());
+  return true;
 }
 
 FitResult GmmFitter::fit(const sensors::PointCloud& points) {

@@ -65,6 +65,17 @@ struct EmOptions {
   bool overrelaxation = true;
   double overrelaxation_growth = 1.5;
   double overrelaxation_max = 3.0;
+  /// Split-and-merge moves (detail/em_split_merge.hpp): every split_merge_every iterations, from
+  /// iteration split_merge_first on and not within the last split_merge_last iterations of the cap, up
+  /// to split_merge_moves moves (0 = off) merge the cheapest pair of components and split the one whose
+  /// hard-assignment split gains most, when the gain exceeds the cost by split_merge_min_gain nats/point.
+  /// 2 by default: at 320x240, K = 100, 30 iterations, the worst of 20 seeds went from ~0.07 to 0.038
+  /// nats/point below the reference EM, the mean from 0.03 below to 0.002 above (docs/benchmarks.md).
+  int split_merge_moves = 2;
+  int split_merge_first = 6;
+  int split_merge_every = 6;
+  int split_merge_last = 6;
+  double split_merge_min_gain = 2e-4;
   std::uint64_t seed = 1;  ///< seeding (the same seed and input give the same mixture)
 
   /// @throws std::invalid_argument naming the field that is out of range.
@@ -80,6 +91,7 @@ struct FitResult {
   double fit_log_likelihood = 0.0;  ///< mean log-likelihood on the points used, at the last E-step
   int reseeded = 0;                 ///< collapsed components re-seeded
   int dropped = 0;                  ///< components dropped (K returned = components - dropped)
+  int split_merge_moves = 0;        ///< split-and-merge moves applied
   std::size_t pairs_evaluated = 0;  ///< cell-component pairs the E-steps evaluated, all iterations
 };
 
@@ -100,6 +112,9 @@ class GmmFitter {
   struct Workspace;
   struct EmRun;
   void run_level(const detail::PointCells& cells, int max_iterations, EmRun& run);
+  [[nodiscard]] bool split_merge_due(int it, int max_iterations, bool converged) const;
+  [[nodiscard]] bool try_split_merge(const detail::PointCells& cells, std::vector<Gaussian>& comps,
+                                     FitResult& result);
   EmOptions options_;
   std::unique_ptr<Workspace> ws_;
 };
