@@ -14,7 +14,8 @@ struct GmmBenchOptions {
   int seeds = 5;               ///< seeds 1..N: the likelihood is averaged over them
   int budget_iterations = 30;  ///< the robots' configuration (mission gmm.max_iterations)
   int reference_iterations = 100;
-  int split_merge_moves = 0;         ///< gmm::EmOptions::split_merge_moves of the fast fitter (0 = off)
+  /// gmm::EmOptions::split_merge_moves of the fast fitter (0 = off; 2 = its default)
+  int split_merge_moves = 2;
   bool skip_full_reference = false;  ///< skip the slow reference at full resolution
   std::filesystem::path output;      ///< JSON results (written atomically); empty = stdout only
 };
