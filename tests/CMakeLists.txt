@@ -89,6 +89,9 @@ endif()
 # Integration suite: real processes over DDS (needs idl/, qos/, robot_agent/).
 add_subdirectory(integration)
 
+# Link pacing (issue 4, labels pacing and integration): the pacing option and the wire-cost model.
+add_subdirectory(pacing)
+
 # DDS Security (issue 9, label "security"): secured and unsecured probe processes.
 add_subdirectory(security)
 

@@ -15,7 +15,7 @@ stop_when_settled: true
 stop_timeout_s: 10
 world: procedural:seed=7
 dds: {domain_id: 20, transport: udp}
-link_budget: {bytes_per_period: 3125, period_ms: 100}   # 0.25 Mbit/s per robot, the paper's upper link
+link_budget: {bytes_per_period: 3125, period_ms: 100, pacing: true}   # 0.25 Mbit/s per robot (the paper's upper link), keyframes paced (qos::LinkPacer)
 gmm: {components: 100, max_iterations: 30}
 keyframes: {lambda: 0.6}
 grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10.0, record_own_only: false}

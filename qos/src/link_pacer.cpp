@@ -10,10 +10,19 @@
 namespace speleo::qos {
 
 std::uint64_t WireCost::of(std::uint64_t payload_bytes) const {
-  std::uint64_t datagrams = 1;
-  if (fragment_payload_bytes > 0 && payload_bytes > fragment_payload_bytes)
-    datagrams = (payload_bytes + fragment_payload_bytes - 1) / fragment_payload_bytes;
-  return payload_bytes + datagrams * per_datagram_bytes + per_sample_bytes;
+  std::uint64_t headers = data_datagram_bytes;
+  if (fragment_payload_bytes > 0 && payload_bytes > fragment_payload_bytes) {
+    const std::uint64_t fragments = (payload_bytes + fragment_payload_bytes - 1) / fragment_payload_bytes;
+    headers = fragments * fragment_datagram_bytes;
+  }
+  return payload_bytes + headers + piggyback_bytes +
+         static_cast<std::uint64_t>(heartbeat_datagrams) * heartbeat_datagram_bytes;
+}
+
+WireCost WireCost::for_mtu(std::uint32_t mtu_bytes) {
+  WireCost c;
+  c.fragment_payload_bytes = mtu_bytes - c.fragment_datagram_bytes - c.piggyback_bytes;
+  return c;
 }
 
 void LinkPacerOptions::validate() const {

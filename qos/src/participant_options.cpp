@@ -155,6 +155,32 @@ void LinkBudget::validate() const {
     refuse("link_budget.mtu_bytes", "must be 0 (Fast DDS defaults) or in 576..65535");
   if (link_budget_reserve(*this) + 512 > bytes_per_period)
     refuse("link_budget.bytes_per_period", "leaves under 512 bytes once the headers are reserved");
+  if (pacing) {
+    if (pacing->window_ms < 10 || pacing->window_ms > 60000)
+      refuse("link_budget.pacing.window_ms", "must be in 10..60000");
+    if (pacing->jitter_margin_ms > pacing->window_ms)
+      refuse("link_budget.pacing.jitter_margin_ms", "must be in 0..window_ms");
+    if (!(pacing->controller_factor >= 1.0 && pacing->controller_factor <= 4.0))
+      refuse("link_budget.pacing.controller_factor", "must be in [1, 4]");
+    const double window_bytes = bytes_per_second() * static_cast<double>(pacing->window_ms) / 1000.0;
+    if (pacing->controller_factor * window_bytes > static_cast<double>(INT32_MAX))
+      refuse("link_budget.pacing.window_ms", "the controller's bound must fit a signed 32-bit integer");
+  }
+}
+
+LinkPacerOptions pacer_options(const LinkBudget& budget) {
+  if (!budget.pacing) throw std::invalid_argument("link_budget.pacing: not set");
+  LinkPacerOptions o;
+  o.bytes_per_second = budget.bytes_per_second();
+  o.window = std::chrono::milliseconds(budget.pacing->window_ms);
+  o.jitter_margin = std::chrono::milliseconds(budget.pacing->jitter_margin_ms);
+  return o;
+}
+
+WireCost wire_cost(const LinkBudget& budget) {
+  WireCost c;
+  if (budget.mtu_bytes > 0) c = WireCost::for_mtu(budget.mtu_bytes);
+  return c;
 }
 
 std::uint32_t link_budget_reserve(const LinkBudget& budget) {
@@ -187,6 +213,13 @@ std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_con
   auto fc = std::make_shared<eprosima::fastdds::rtps::FlowControllerDescriptor>();
   fc->name = kLinkBudgetFlowController;
   fc->scheduler = eprosima::fastdds::rtps::FlowControllerSchedulerPolicy::FIFO;
+  if (budget.pacing) {
+    const double window_s = static_cast<double>(budget.pacing->window_ms) / 1000.0;
+    fc->max_bytes_per_period = static_cast<std::int32_t>(
+        std::ceil(budget.pacing->controller_factor * budget.bytes_per_second() * window_s));
+    fc->period_ms = budget.pacing->window_ms;
+    return fc;
+  }
   fc->max_bytes_per_period = static_cast<std::int32_t>(budget.bytes_per_period - link_budget_reserve(budget));
   fc->period_ms = budget.period_ms;
   return fc;

@@ -150,6 +150,10 @@ RobotApp::RobotApp(RobotOptions options)
   KeyframePublisherOptions po;
   po.robot_id = options_.robot_id;
   po.use_link_budget = options_.dds.link_budget.has_value();
+  if (po.use_link_budget && options_.dds.link_budget->pacing) {
+    po.pacing = qos::pacer_options(*options_.dds.link_budget);
+    po.wire_cost = qos::wire_cost(*options_.dds.link_budget);
+  }
   keyframes_out_ = std::make_unique<KeyframePublisher>(*participant_, po);
   KeyframeSubscriberOptions so;
   so.ignore_robot_id = options_.robot_id;
@@ -595,7 +599,8 @@ std::string RobotApp::stats_json() const {
       {"dds",
        {{"domain_id", options_.dds.domain_id},
         {"transport", std::string(qos::to_string(options_.dds.transport.kind))},
-        {"link_budget_bps", options_.dds.link_budget ? options_.dds.link_budget->bits_per_second() : 0.0}}},
+        {"link_budget_bps", options_.dds.link_budget ? options_.dds.link_budget->bits_per_second() : 0.0},
+        {"paced", options_.dds.link_budget && options_.dds.link_budget->pacing.has_value()}}},
   };
   j["method"] = std::string(baselines::to_string(options_.baseline.method));
   if (baseline_) {

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "speleo/io/dds_network_fields.hpp"
+#include "speleo/io/pacing_fields.hpp"
 #include "speleo/io/yaml_fields.hpp"
 #include "speleo/planning/planner_yaml.hpp"
 #include "speleo/sim/procedural_cave.hpp"
@@ -94,6 +95,12 @@ using io::yaml::Fields;
   return g;
 }
 
+[[nodiscard]] std::optional<qos::LinkBudget::Pacing> read_link_pacing(const Fields& b) {
+  const std::optional<io::yaml::PacingFields> f = io::yaml::read_pacing(b);
+  if (!f) return std::nullopt;
+  return qos::LinkBudget::Pacing{f->window_ms, f->jitter_margin_ms, f->controller_factor};
+}
+
 void read_dds(const Fields& f, RobotOptions& o) {
   std::set<std::string> keys = io::yaml::dds_network_keys();
   keys.insert({"domain_id", "transport", "link_budget"});
@@ -112,13 +119,14 @@ void read_dds(const Fields& f, RobotOptions& o) {
   }
   if (f.has("link_budget") && !f.raw("link_budget").IsNull()) {
     const Fields b = f.child("link_budget");
-    b.only({"bytes_per_period", "period_ms", "mtu_bytes"});
+    b.only({"bytes_per_period", "period_ms", "mtu_bytes", "pacing"});
     qos::LinkBudget budget;
     budget.bytes_per_period =
         static_cast<std::uint32_t>(b.integer("bytes_per_period", budget.bytes_per_period, 64, 1 << 30, true));
     budget.period_ms = static_cast<std::uint64_t>(b.integer("period_ms", budget.period_ms, 1, 60000, true));
     // qos::LinkBudget::mtu_bytes: 0 (Fast DDS defaults) unless set; 1500 measured no better (benchmarks.md).
     budget.mtu_bytes = static_cast<std::uint32_t>(b.integer("mtu_bytes", 0, 0, 65535, false));
+    budget.pacing = read_link_pacing(b);
     o.dds.link_budget = budget;
   }
 }
@@ -145,6 +153,10 @@ void RobotOptions::validate() const {
         "(roll = pitch = 0): it plans flat states in it");
   if (input.kind == InputKind::kFlight && input.flight.plan.waypoints.empty())
     throw std::invalid_argument("input.waypoints: empty");
+  if (dds.link_budget && dds.link_budget->pacing && baseline.method != baselines::MapMethod::kGmm)
+    throw std::invalid_argument(
+        "dds.link_budget.pacing: paces keyframes only (method gmm); the og / om change sets need the flow "
+        "controller's own budget");
   dds.validate();
 }
 

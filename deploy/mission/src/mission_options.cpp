@@ -30,10 +30,11 @@ using io::yaml::Fields;
   const YAML::Node n = parent.raw(key);
   if (n.IsNull() || (n.IsScalar() && n.as<std::string>() == "none")) return std::nullopt;
   const Fields b = parent.child(key);
-  b.only({"bytes_per_period", "period_ms"});
+  b.only({"bytes_per_period", "period_ms", "pacing"});
   LinkBudgetOptions o;
   o.bytes_per_period = static_cast<std::uint32_t>(b.integer("bytes_per_period", 0, 64, 1 << 30, true));
   o.period_ms = static_cast<std::uint64_t>(b.integer("period_ms", 0, 1, 60000, true));
+  o.pacing = io::yaml::read_pacing(b);
   return o;
 }
 
@@ -183,6 +184,8 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const std::optional<baselines::MapMethod> mm = baselines::parse_map_method(method);
   if (!mm) top.fail("method", "expected gmm, og or om, got '" + method + "'");
   m.method = *mm;
+  if (budget && budget->pacing && m.method != baselines::MapMethod::kGmm)
+    top.fail("link_budget.pacing", "paces keyframes only (method gmm)");
   const Fields baseline = top.child("baseline");
   baseline.only({"resolution"});
   m.baseline_resolution = baseline.number("resolution", m.baseline_resolution, 0.01, 10.0);
@@ -236,6 +239,9 @@ MissionOptions load_mission(const std::filesystem::path& path) {
     std::copy(t.begin(), t.end(), r.start_transform.begin());
     r.start_delay_s = f.number("start_delay_s", 0.0, 0.0, 3600.0);
     r.link_budget = read_budget(f, "link_budget", budget);
+    if (f.has("link_budget") && r.link_budget && r.link_budget->pacing &&
+        m.method != baselines::MapMethod::kGmm)
+      f.fail("link_budget.pacing", "paces keyframes only (method gmm)");
     read_input(f.child("input", true), m, world, skip_missing, r);
     if (r.input_kind == "explore") {
       if (std::abs(t[3]) > 1e-12 || std::abs(t[4]) > 1e-12)
@@ -330,6 +336,8 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   if (r.link_budget) {
     root["dds"]["link_budget"]["bytes_per_period"] = r.link_budget->bytes_per_period;
     root["dds"]["link_budget"]["period_ms"] = r.link_budget->period_ms;
+    if (const auto& p = r.link_budget->pacing)
+      io::yaml::write_pacing(*p, root["dds"]["link_budget"]["pacing"]);
   }
   YAML::Emitter out;
   out.SetDoublePrecision(17);

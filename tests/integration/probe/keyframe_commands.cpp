@@ -63,23 +63,20 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   if (!o.dump.empty()) dump.open(o.dump, std::ios::trunc);
 
   qos::ParticipantOptions part = participant_options(o.common, "probe-keyframe-pub");
-  const double budget_bps =
-      static_cast<double>(o.link_budget_bytes) * 1000.0 / static_cast<double>(o.link_budget_period_ms);
   std::optional<qos::LinkPacerOptions> pacing;
   qos::WireCost wire_cost;
-  if (o.link_budget_bytes > 0 && o.pace) {
-    // The pacer holds the budget; the flow controller stays as a hard bound above it (1 s period, so a
-    // sample is never cut to a 100 ms budget's size and its period stretch costs ~1 %, not 4-33 %).
-    part.link_budget = qos::LinkBudget{static_cast<std::uint32_t>(std::ceil(o.fc_factor * budget_bps)), 1000,
-                                       o.link_mtu_bytes};
-    if (o.link_mtu_bytes > 0)
-      wire_cost.fragment_payload_bytes = o.link_mtu_bytes - wire_cost.per_datagram_bytes;
-    qos::LinkPacerOptions po;
-    po.bytes_per_second = budget_bps;
-    po.jitter_margin = std::chrono::milliseconds(std::llround(o.pace_jitter_ms));
-    pacing = po;
-  } else if (o.link_budget_bytes > 0) {
+  if (o.link_budget_bytes > 0) {
     part.link_budget = qos::LinkBudget{o.link_budget_bytes, o.link_budget_period_ms, o.link_mtu_bytes};
+    if (o.pace) {
+      // The pacer holds the budget; the flow controller stays as a hard bound above it (1 s period, so a
+      // sample is never cut to a 100 ms budget's size and its period stretch costs ~1 %, not 4-33 %).
+      qos::LinkBudget::Pacing p;
+      p.controller_factor = o.fc_factor;
+      p.jitter_margin_ms = static_cast<std::uint64_t>(std::llround(o.pace_jitter_ms));
+      part.link_budget->pacing = p;
+      pacing = qos::pacer_options(*part.link_budget);
+      wire_cost = qos::wire_cost(*part.link_budget);
+    }
   }
   qos::Participant participant(part);
   robot_agent::KeyframePublisherOptions popt;

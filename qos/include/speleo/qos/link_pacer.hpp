@@ -21,17 +21,25 @@
 
 namespace speleo::qos {
 
-/// @brief Bytes a sample of a given serialized size costs on the link (UDP/IPv4 over RTPS, Fast DDS 2.9).
+/// @brief Bytes a sample of a given serialized size costs on the link (UDP/IPv4 over RTPS, Fast DDS 2.9.1, a
+/// reliable keyed writer with one matched reader), measured in tests/pacing/wire_cost_test.cpp.
 struct WireCost {
-  /// Serialized payload bytes carried per datagram; 0 = one datagram per sample (no fragmentation).
+  /// Serialized payload bytes carried per DATA_FRAG datagram; 0 = one datagram per sample (no fragmentation).
   std::uint32_t fragment_payload_bytes = 0;
-  /// Per datagram: UDP/IPv4 28 + RTPS 20 + INFO_DST 16 + INFO_TS 12 + DATA(_FRAG) submessage header 36.
-  std::uint32_t per_datagram_bytes = 112;
-  /// Per sample: the piggybacked HEARTBEAT (32) and the separate heartbeat datagram (96) the writer sends.
-  std::uint32_t per_sample_bytes = 128;
+  /// Headers of the datagram carrying a whole sample (DATA).
+  std::uint32_t data_datagram_bytes = 112;
+  /// Headers of each DATA_FRAG datagram.
+  std::uint32_t fragment_datagram_bytes = 112;
+  /// A HEARTBEAT submessage in the datagram of the sample's last piece.
+  std::uint32_t piggyback_bytes = 32;
+  /// Separate heartbeat datagrams the writer sends per sample, and the IP bytes of each.
+  std::uint32_t heartbeat_datagrams = 1;
+  std::uint32_t heartbeat_datagram_bytes = 96;
 
   /// Wire bytes of one sample of @p payload_bytes serialized bytes (encapsulation included).
   [[nodiscard]] std::uint64_t of(std::uint64_t payload_bytes) const;
+  /// The cost on a link whose IP datagrams are at most @p mtu_bytes (qos::LinkBudget::mtu_bytes).
+  [[nodiscard]] static WireCost for_mtu(std::uint32_t mtu_bytes);
 };
 
 struct LinkPacerOptions {

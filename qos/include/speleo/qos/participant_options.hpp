@@ -16,6 +16,7 @@
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 
+#include "speleo/qos/link_pacer.hpp"
 #include "speleo/qos/security_options.hpp"
 
 namespace speleo::qos {
@@ -68,13 +69,30 @@ struct LinkBudget {
   ///   3125 B / 100 ms took two periods, 65 % of the budget);
   /// - the controller gets bytes_per_period minus what it does not count (link_budget_reserve()).
   std::uint32_t mtu_bytes = 0;
+  /// When set, map samples are paced in front of the writer (qos::LinkPacer, issue 4) at the budget, and
+  /// the flow controller becomes only a hard bound above the pacer: controller_factor x the budget per
+  /// pacing window (so it never cuts a sample into a 100 ms budget's fragments nor loses its period
+  /// stretch: docs/benchmarks.md, "Keyframe throughput, paced in front of the writer").
+  struct Pacing {
+    std::uint64_t window_ms = 1000;       ///< LinkPacerOptions::window
+    std::uint64_t jitter_margin_ms = 10;  ///< LinkPacerOptions::jitter_margin
+    double controller_factor = 1.1;       ///< the flow controller's bound, in budgets
+  };
+  std::optional<Pacing> pacing;
 
   /// @throws std::invalid_argument naming the first field out of range.
   void validate() const;
-  [[nodiscard]] double bits_per_second() const {
-    return 8.0 * static_cast<double>(bytes_per_period) * 1000.0 / static_cast<double>(period_ms);
+  [[nodiscard]] double bytes_per_second() const {
+    return static_cast<double>(bytes_per_period) * 1000.0 / static_cast<double>(period_ms);
   }
+  [[nodiscard]] double bits_per_second() const { return 8.0 * bytes_per_second(); }
 };
+
+/// @brief The pacer for @p budget (which must have pacing set): the budget's bytes per second over the
+/// pacing window.
+[[nodiscard]] LinkPacerOptions pacer_options(const LinkBudget& budget);
+/// @brief The wire cost of a sample on @p budget's link (its MTU decides the fragmentation).
+[[nodiscard]] WireCost wire_cost(const LinkBudget& budget);
 
 /// @brief A Fast DDS discovery server (multi-host missions, deploy/discovery/README.md): with it set, the
 /// participant is a discovery CLIENT of that server instead of using simple (multicast / initial-peer)
@@ -134,7 +152,8 @@ inline constexpr const char* kLinkBudgetFlowController = "speleo_link_budget";
 [[nodiscard]] std::uint32_t link_budget_reserve(const LinkBudget& budget);
 
 /// @brief The flow controller enforcing @p budget (FIFO, named kLinkBudgetFlowController):
-/// max_bytes_per_period = bytes_per_period - link_budget_reserve(budget).
+/// max_bytes_per_period = bytes_per_period - link_budget_reserve(budget) every period_ms; with pacing, the
+/// bound above the pacer: ceil(controller_factor x bytes_per_second x window) every pacing window.
 /// @throws std::invalid_argument when the budget is invalid.
 [[nodiscard]] std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_controller(
     const LinkBudget& budget);

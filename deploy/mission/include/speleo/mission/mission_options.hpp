@@ -17,6 +17,8 @@
 ///   robot1: {address: 10.77.0.11, netns: speleo-robot1}   # robot<ID>, mothership, relay, earth, discovery
 
 /// link_budget: {bytes_per_period: 3125, period_ms: 100}   # each robot's map traffic; omit for none
+/// #   + pacing: true   # or {window_ms: 1000, jitter_margin_ms: 10, controller_factor: 1.1}: keyframes
+/// #     paced in front of the writer (qos::LinkPacer); passed to each robot's dds.link_budget.pacing
 /// gmm: {components: 100, max_iterations: 30}    # K
 /// method: gmm                                   # gmm | og | om: the map robots build and share
 /// baseline: {resolution: 0.1}                   # og / om voxel edge, metres (robots and mothership)
@@ -46,6 +48,7 @@
 
 #include "speleo/baselines/map_method.hpp"
 #include "speleo/io/dds_network_fields.hpp"
+#include "speleo/io/pacing_fields.hpp"
 
 namespace speleo::mission {
 
@@ -60,6 +63,8 @@ struct MissionHost {
 struct LinkBudgetOptions {
   std::uint32_t bytes_per_period = 3125;
   std::uint64_t period_ms = 100;
+  /// Pacing in front of the writer (speleo/io/pacing_fields.hpp, qos::LinkBudget::Pacing); method gmm.
+  std::optional<io::yaml::PacingFields> pacing;
 };
 
 /// @brief One robot of the mission.
