@@ -9,16 +9,6 @@
 #include <stdexcept>
 
 namespace speleo::robot_agent {
-namespace {
-
-[[nodiscard]] bool finite_pose(const std::array<float, 6>& p) {
-  for (float v : p) {
-    if (!std::isfinite(v)) return false;
-  }
-  return true;
-}
-
-}  // namespace
 
 TrajectoryExchange::TrajectoryExchange(qos::Participant& participant, std::uint32_t own_id,
                                        std::map<std::uint32_t, ExchangePeer> peers,
@@ -71,7 +61,7 @@ void TrajectoryExchange::on_trajectory(const speleo::PlannedTrajectory& msg) {
 void TrajectoryExchange::on_odometry(const speleo::Odometry& msg) {
   if (msg.robot_id() == own_id_) return;
   const auto peer = peers_.find(msg.robot_id());
-  if (peer == peers_.end() || !finite_pose(msg.pose())) return;
+  if (peer == peers_.end() || !finite_wire_pose(msg.pose())) return;
   const Eigen::Vector3d p =
       peer->second.to_own_frame.apply(geometry::Pose::from_wire(msg.pose()).translation());
   const double d = (motion_->state_at(clock_.from_unix_ns(msg.stamp_ns())).position - p).norm();

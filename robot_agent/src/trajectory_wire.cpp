@@ -8,16 +8,13 @@
 #include <string>
 
 namespace speleo::robot_agent {
-namespace {
 
-[[nodiscard]] bool finite_pose(const std::array<float, 6>& p) {
-  for (float v : p) {
+bool finite_wire_pose(const std::array<float, 6>& pose) {
+  for (float v : pose) {
     if (!std::isfinite(v)) return false;
   }
   return true;
 }
-
-}  // namespace
 
 speleo::PlannedTrajectory trajectory_to_wire(const std::vector<planning::FlatState>& states,
                                              std::uint32_t robot_id, std::uint64_t sequence,
@@ -46,7 +43,7 @@ std::optional<std::vector<planning::TimedPosition>> trajectory_from_wire(const s
   out.reserve(msg.waypoints().size());
   const double t0 = clock.from_unix_ns(msg.stamp_ns());
   for (const speleo::Waypoint& w : msg.waypoints()) {
-    if (!finite_pose(w.pose()) || !std::isfinite(w.time_from_start_s())) return std::nullopt;
+    if (!finite_wire_pose(w.pose()) || !std::isfinite(w.time_from_start_s())) return std::nullopt;
     const double t = t0 + static_cast<double>(w.time_from_start_s()) * clock.scale;
     if (!out.empty() && t < out.back().time) return std::nullopt;
     const geometry::Pose own = to_own_frame * geometry::Pose::from_wire(w.pose());

@@ -8,6 +8,7 @@
 /// publisher's map frame, as floats. A receiver turns the times back into team time with its TeamClock and
 /// moves the positions into its own map frame with T_ij.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -19,6 +20,9 @@
 #include "speleo/robot_agent/team_clock.hpp"
 
 namespace speleo::robot_agent {
+
+/// True when every value of a wire pose (odometry's or a waypoint's: position and rotation vector) is finite.
+[[nodiscard]] bool finite_wire_pose(const std::array<float, 6>& pose);
 
 /// @p states (team-clock times ascending, own map frame) as robot @p robot_id's trajectory number
 /// @p sequence. @throws std::invalid_argument unless 1..MAX_TRAJECTORY_WAYPOINTS states.
