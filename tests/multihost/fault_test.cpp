@@ -90,7 +90,12 @@ TEST(LinkFault, TenPercentLossAnd200msDelayLoseNoKeyframe) {
 // coming back. Suspect: after the 3 s lease expired on both sides, re-discovery through the discovery
 // server, or the transient-local resend once the writer matches again. Run it alone with
 //   build/tests/multihost/test_multihost_fault --gtest_also_run_disabled_tests --gtest_filter='*Outage*'
-// and fix it before enabling it again.
+// and fix it before enabling it again. 2026-12-20 (session 5): reproduced alone on an idle machine, the
+// same way (9 published / 4 fused at the outage, 36 published / 4 fused 120 s after it), so it is not load.
+// Leases are 3 s on the robot, the mothership and the server alike (not Fast DDS #155's unequal leases);
+// the one-host discovery fix of that day (qos transport.max_initial_peers_range) does not touch a
+// discovery-server client. Next: capture the RTPS traffic after link-up (tcpdump in the bridge namespace)
+// to see whether the robot's DATA(p)/DATA(w) reach the server and the mothership's ACKNACKs the robot.
 TEST(LinkFault, DISABLED_SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
   if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
   ScratchDir dir;

@@ -31,6 +31,8 @@
 /// grid: {size_m: [40, 40, 12], resolution: 0.2, record_own_only: false, max_range: 10.0}
 /// dds: {domain_id: 0, transport: udp, link_budget: {bytes_per_period: 3125, period_ms: 100}}
 /// #   + interfaces, initial_peers, discovery: {server: "ADDR:PORT"} (speleo/io/dds_network_fields.hpp)
+/// #   link_budget + mtu_bytes, pacing: true | {window_ms, jitter_margin_ms, controller_factor}
+/// #     (speleo/io/pacing_fields.hpp; keyframes paced in front of the writer, method gmm only)
 /// odometry: {rate_hz: 10}
 /// ```
 
