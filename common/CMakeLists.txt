@@ -57,9 +57,10 @@ endif()
 speleo_module(occupancy DEPS speleo::gmm speleo::sensors)
 
 # Baselines of the paper's evaluation (§3.1): the occupancy-grid change-set codec, the OctoMap model and its
-# .ot stream, fidelity scores. liboctomap is linked privately; its headers stay out of the public ones.
+# .ot stream, fidelity scores, the fused map's occupied-voxel files (speleo::io). liboctomap is linked
+# privately; its headers stay out of the public ones.
 find_package(octomap REQUIRED)
-speleo_module(baselines DEPS speleo::occupancy speleo::gmm)
+speleo_module(baselines DEPS speleo::occupancy speleo::gmm speleo::io)
 if(TARGET speleo_baselines)
   get_target_property(baselines_type speleo_baselines TYPE)
   if(baselines_type STREQUAL "STATIC_LIBRARY")

@@ -6,11 +6,9 @@
 #include <algorithm>
 #include <chrono>
 #include <numeric>
-#include <sstream>
 #include <stdexcept>
 
-#include "speleo/io/atomic_file.hpp"
-#include "speleo/io/ply_writer.hpp"
+#include "speleo/baselines/occupied_outputs.hpp"
 
 namespace speleo::robot_agent {
 namespace {
@@ -34,13 +32,6 @@ using Clock = std::chrono::steady_clock;
           {"p50", at(0.5)},
           {"p95", at(0.95)},
           {"max", v.back()}};
-}
-
-void append_keys(std::ostringstream& out, const std::string& map, const baselines::VoxelSet& set) {
-  for (const std::uint64_t k : set.keys) {
-    const occupancy::VoxelKey v = baselines::unpack_key(k);
-    out << map << ',' << v.x() << ',' << v.y() << ',' << v.z() << '\n';
-  }
 }
 
 }  // namespace
@@ -175,22 +166,7 @@ void BaselineAgent::write_outputs(const std::filesystem::path& dir) const {
   const std::lock_guard lock(mutex_);
   if (written_version_ == version_) return;  // nothing applied since the last write
   written_version_ = version_;
-  const baselines::VoxelSet fused = fusion_.occupied();
-  fused_occupied_ = fused.size();
-  sensors::PointCloud centres;
-  centres.reserve(fused.size());
-  const double res = options_.baseline.resolution;
-  for (const std::uint64_t k : fused.keys) {
-    const occupancy::VoxelKey v = baselines::unpack_key(k);
-    centres.push_back(((v.cast<double>() + Eigen::Vector3d::Constant(0.5)) * res).cast<float>());
-  }
-  io::write_ply(dir / "baseline_occupied.ply", centres);
-  std::ostringstream out;
-  out << "map,x,y,z\n";
-  append_keys(out, "fused", fused);
-  for (const auto& source : fusion_.voxels_per_source())
-    append_keys(out, std::to_string(source.first), fusion_.occupied_of(source.first));
-  io::write_file_atomic(dir / "baseline_occupied_keys.csv", out.str());
+  fused_occupied_ = baselines::write_occupied_outputs(fusion_, options_.baseline.resolution, dir);
 }
 
 }  // namespace speleo::robot_agent

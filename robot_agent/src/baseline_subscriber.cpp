@@ -4,42 +4,18 @@
 #include "speleo/robot_agent/baseline_subscriber.hpp"
 
 #include <iostream>
-#include <stdexcept>
-
-#include "speleo/idl/speleoPubSubTypes.h"
-#include "speleo/idl/topics.hpp"
-#include "speleo/qos/topic_endpoints.hpp"
 
 namespace speleo::robot_agent {
-
-class BaselineSubscriber::Readers {
- public:
-  std::unique_ptr<qos::TopicReader<speleo::OgChangeSet, speleo::OgChangeSetPubSubType>> og;
-  std::unique_ptr<qos::TopicReader<speleo::OctomapChangeSet, speleo::OctomapChangeSetPubSubType>> om;
-};
 
 BaselineSubscriber::BaselineSubscriber(qos::Participant& participant,
                                        const BaselineSubscriberOptions& options, Handler handler)
     : options_(options), handler_(std::move(handler)), assembler_(options.resolution) {
-  readers_ = std::make_unique<Readers>();
-  switch (options_.method) {
-    case baselines::MapMethod::kOg:
-      readers_->og = std::make_unique<qos::TopicReader<speleo::OgChangeSet, speleo::OgChangeSetPubSubType>>(
-          participant, idl::kOgChangeSets, [this](const speleo::OgChangeSet& c) { on_chunk(c); });
-      break;
-    case baselines::MapMethod::kOm:
-      readers_->om =
-          std::make_unique<qos::TopicReader<speleo::OctomapChangeSet, speleo::OctomapChangeSetPubSubType>>(
-              participant, idl::kOctomapChangeSets,
-              [this](const speleo::OctomapChangeSet& c) { on_chunk(c); });
-      break;
-    case baselines::MapMethod::kGmm:
-      throw std::invalid_argument("baseline subscriber: method must be og or om");
-  }
+  reader_ = std::make_unique<qos::ChangeSetReader>(
+      participant, options_.method, [this](const auto& chunk) { on_chunk(chunk); }, "baseline subscriber");
 }
 
 BaselineSubscriber::~BaselineSubscriber() {
-  readers_.reset();
+  reader_.reset();
 }
 
 template <typename Msg>

@@ -8,44 +8,21 @@
 
 #include <iostream>
 #include <sstream>
-#include <stdexcept>
 
-#include "speleo/idl/speleoPubSubTypes.h"
-#include "speleo/idl/topics.hpp"
+#include "speleo/baselines/occupied_outputs.hpp"
 #include "speleo/io/atomic_file.hpp"
-#include "speleo/io/ply_writer.hpp"
-#include "speleo/qos/topic_endpoints.hpp"
 
 namespace speleo::mothership {
-
-class BaselineReceiver::Readers {
- public:
-  std::unique_ptr<qos::TopicReader<speleo::OgChangeSet, speleo::OgChangeSetPubSubType>> og;
-  std::unique_ptr<qos::TopicReader<speleo::OctomapChangeSet, speleo::OctomapChangeSetPubSubType>> om;
-};
 
 BaselineReceiver::BaselineReceiver(qos::Participant& participant, baselines::MapMethod method,
                                    double resolution, ProductSink sink)
     : method_(method), resolution_(resolution), sink_(std::move(sink)), assembler_(resolution) {
-  readers_ = std::make_unique<Readers>();
-  switch (method_) {
-    case baselines::MapMethod::kOg:
-      readers_->og = std::make_unique<qos::TopicReader<speleo::OgChangeSet, speleo::OgChangeSetPubSubType>>(
-          participant, idl::kOgChangeSets, [this](const speleo::OgChangeSet& c) { on_chunk(c); });
-      break;
-    case baselines::MapMethod::kOm:
-      readers_->om =
-          std::make_unique<qos::TopicReader<speleo::OctomapChangeSet, speleo::OctomapChangeSetPubSubType>>(
-              participant, idl::kOctomapChangeSets,
-              [this](const speleo::OctomapChangeSet& c) { on_chunk(c); });
-      break;
-    case baselines::MapMethod::kGmm:
-      throw std::invalid_argument("baseline receiver: method must be og or om");
-  }
+  reader_ = std::make_unique<qos::ChangeSetReader>(
+      participant, method_, [this](const auto& chunk) { on_chunk(chunk); }, "baseline receiver");
 }
 
 BaselineReceiver::~BaselineReceiver() {
-  readers_.reset();
+  reader_.reset();
 }
 
 template <typename Msg>
@@ -102,13 +79,6 @@ namespace {
   return out.str();
 }
 
-void append_keys(std::ostringstream& out, const std::string& map, const baselines::VoxelSet& set) {
-  for (const std::uint64_t k : set.keys) {
-    const occupancy::VoxelKey v = baselines::unpack_key(k);
-    out << map << ',' << v.x() << ',' << v.y() << ',' << v.z() << '\n';
-  }
-}
-
 }  // namespace
 
 void BaselineReceiver::export_to(const std::filesystem::path& dir) const {
@@ -117,21 +87,7 @@ void BaselineReceiver::export_to(const std::filesystem::path& dir) const {
   exported_version_ = version_;
   ++exports_;
   io::write_file_atomic(dir / "map.bt", encode_bt(fusion_.fused_voxels(), resolution_));
-  const baselines::VoxelSet fused = fusion_.occupied();
-  fused_occupied_ = fused.size();
-  sensors::PointCloud centres;
-  centres.reserve(fused.size());
-  for (const std::uint64_t k : fused.keys) {
-    const occupancy::VoxelKey v = baselines::unpack_key(k);
-    centres.push_back(((v.cast<double>() + Eigen::Vector3d::Constant(0.5)) * resolution_).cast<float>());
-  }
-  io::write_ply(dir / "baseline_occupied.ply", centres);
-  std::ostringstream out;
-  out << "map,x,y,z\n";
-  append_keys(out, "fused", fused);
-  for (const auto& source : fusion_.voxels_per_source())
-    append_keys(out, std::to_string(source.first), fusion_.occupied_of(source.first));
-  io::write_file_atomic(dir / "baseline_occupied_keys.csv", out.str());
+  fused_occupied_ = baselines::write_occupied_outputs(fusion_, resolution_, dir);
 }
 
 nlohmann::json BaselineReceiver::summary_json() const {

@@ -26,6 +26,7 @@
 #include "speleo/baselines/change_set_fusion.hpp"
 #include "speleo/baselines/map_method.hpp"
 #include "speleo/idl/change_set_message.hpp"
+#include "speleo/qos/change_set_reader.hpp"
 #include "speleo/qos/participant.hpp"
 
 namespace speleo::mothership {
@@ -49,7 +50,6 @@ class BaselineReceiver {
   [[nodiscard]] nlohmann::json summary_json() const;
 
  private:
-  class Readers;
   template <typename Msg>
   void on_chunk(const Msg& chunk);
 
@@ -67,7 +67,7 @@ class BaselineReceiver {
   mutable std::uint64_t exports_ = 0;
   mutable std::size_t fused_occupied_ =
       0;  // occupied voxels of the fused map at that export  // OM: the change set being reassembled
-  std::unique_ptr<Readers> readers_;  // last: destroyed first
+  std::unique_ptr<qos::ChangeSetReader> reader_;  // last: destroyed first
 };
 
 }  // namespace speleo::mothership

@@ -14,6 +14,7 @@
 
 #include "speleo/baselines/map_method.hpp"
 #include "speleo/idl/change_set_message.hpp"
+#include "speleo/qos/change_set_reader.hpp"
 #include "speleo/qos/participant.hpp"
 
 namespace speleo::robot_agent {
@@ -48,7 +49,6 @@ class BaselineSubscriber {
   [[nodiscard]] BaselineSubscriberStats stats() const;
 
  private:
-  class Readers;  // the TopicReader of the method's topic (baseline_subscriber.cpp)
   template <typename Msg>
   void on_chunk(const Msg& chunk);
 
@@ -57,7 +57,8 @@ class BaselineSubscriber {
   mutable std::mutex mutex_;
   idl::ChangeSetAssembler assembler_;
   BaselineSubscriberStats stats_;
-  std::unique_ptr<Readers> readers_;  // last: destroyed first, so no callback reaches a dead member
+  // Last: destroyed first, so no callback reaches a dead member.
+  std::unique_ptr<qos::ChangeSetReader> reader_;
 };
 
 }  // namespace speleo::robot_agent
