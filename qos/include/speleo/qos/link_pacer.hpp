@@ -22,7 +22,8 @@
 namespace speleo::qos {
 
 /// @brief Bytes a sample of a given serialized size costs on the link (UDP/IPv4 over RTPS, Fast DDS 2.9.1, a
-/// reliable keyed writer with one matched reader), measured in tests/pacing/wire_cost_test.cpp.
+/// reliable keyed writer with one matched reader). The whole-sample (DATA) case was measured on the wire
+/// (docs/benchmarks.md, "paced in front of the writer"); the DATA_FRAG case (for_mtu) is not verified yet.
 struct WireCost {
   /// Serialized payload bytes carried per DATA_FRAG datagram; 0 = one datagram per sample (no fragmentation).
   std::uint32_t fragment_payload_bytes = 0;
