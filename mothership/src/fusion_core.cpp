@@ -145,6 +145,12 @@ CoreSnapshot FusionCore::snapshot() const {
   return s;
 }
 
+std::uint64_t FusionCore::held_keyframes(std::uint32_t robot_id) const {
+  const std::lock_guard lock(mutex_);
+  const auto it = fused_sequences_.find(robot_id);
+  return it == fused_sequences_.end() ? 0 : it->second.size();
+}
+
 std::size_t FusionCore::keyframe_count() const {
   const std::lock_guard lock(mutex_);
   return map_.keyframe_count();

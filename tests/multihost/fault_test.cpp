@@ -84,19 +84,14 @@ TEST(LinkFault, TenPercentLossAnd200msDelayLoseNoKeyframe) {
   std::cout << "loss: " << fwd.dump() << std::endl;
 }
 
-// DISABLED (2026-12-14, session 3): failed in the full suite (ctest -j2) on the 2-core VM. The outage
-// began at 9 published / 4 fused; the robot finished all 36 during the outage, and 120 s after the link came
-// back the mothership still held 4. The same scenario run by hand drained all 36 within 4 s of the link
-// coming back. Suspect: after the 3 s lease expired on both sides, re-discovery through the discovery
-// server, or the transient-local resend once the writer matches again. Run it alone with
-//   build/tests/multihost/test_multihost_fault --gtest_also_run_disabled_tests --gtest_filter='*Outage*'
-// and fix it before enabling it again. 2026-12-20 (session 5): reproduced alone on an idle machine, the
-// same way (9 published / 4 fused at the outage, 36 published / 4 fused 120 s after it), so it is not load.
-// Leases are 3 s on the robot, the mothership and the server alike (not Fast DDS #155's unequal leases);
-// the one-host discovery fix of that day (qos transport.max_initial_peers_range) does not touch a
-// discovery-server client. Next: capture the RTPS traffic after link-up (tcpdump in the bridge namespace)
-// to see whether the robot's DATA(p)/DATA(w) reach the server and the mothership's ACKNACKs the robot.
-TEST(LinkFault, DISABLED_SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
+// A 60 s outage is longer than every discovery lease (3 s): the server drops the robot and tells the
+// mothership, which drops the robot's writer, but nobody can tell the robot, which keeps its old proxy of the
+// mothership's reader. When the link comes back and a heartbeat beats the mothership's initial ACKNACK
+// (about 2 runs in 3 here), the mothership asks again for the keyframes it had before the outage and the
+// robot's old proxy ignores it: the reader never delivers another sample (qos/stall_detector.hpp). The
+// mothership's stall watch (dds.stall_timeout_s, 10 s by default) recreates its keyframe reader then; the
+// test's oracle is only the outcome, every keyframe once, and it prints how often the watch acted.
+TEST(LinkFault, SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
   if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
   ScratchDir dir;
   const NetnsLab lab("spl122", "10.77.122", {"robot1:11:250kbit", "mothership:20"});
@@ -125,7 +120,9 @@ TEST(LinkFault, DISABLED_SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
       << "the robot published nothing during the outage: " << at_end.describe();
   finish(*mission, out, std::chrono::seconds(120));
   expect_every_keyframe_once(out);
+  const nlohmann::json summary = read_json_file(out / "mothership" / "summary.json");
   std::cout << "outage: at its start " << at_start.describe() << "at its end " << at_end.describe()
+            << "; mothership service " << summary["service"].dump() << ", dds " << summary["dds"].dump()
             << std::endl;
 }
 

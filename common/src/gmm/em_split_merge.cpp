@@ -165,9 +165,9 @@ std::vector<SplitMergeMove> plan_split_merge(const PointCells& cells,
   for (const auto& [gain, j] : splits) {
     if (static_cast<int>(moves.size()) >= options.max_moves) break;
     if (used[j]) continue;
-    const auto pair = std::find_if(pairs.begin(), pairs.end(), [&](const Pair& p) {
-      return !used[p.a] && !used[p.b] && p.a != j && p.b != j && std::isfinite(p.cost);
-    });
+    const auto pair = std::find_if(pairs.begin(), pairs.end(), [&, split = j](const Pair& p) {
+      return !used[p.a] && !used[p.b] && p.a != split && p.b != split && std::isfinite(p.cost);
+    });  // split = j: clang 14 does not capture structured bindings
     if (pair == pairs.end() || gain - pair->cost <= margin) continue;
     SplitMergeMove move;
     const bool a_larger = s.whole[pair->a].n >= s.whole[pair->b].n;

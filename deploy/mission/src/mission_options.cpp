@@ -202,7 +202,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const Fields ms = top.child("mothership");
   ms.only({"enabled", "id", "export_period_s", "octomap_resolution", "ply_points", "max_divergence",
            "max_components", "summary_period_s", "keyframe_priority", "keyframe_deadline_s",
-           "summary_priority", "summary_deadline_s"});
+           "summary_priority", "summary_deadline_s", "stall_timeout_s"});
   MissionMothership& mo = m.mothership;
   mo.enabled = ms.boolean("enabled", mo.enabled);
   mo.id = static_cast<std::uint32_t>(ms.integer("id", mo.id, 0, UINT32_MAX));
@@ -218,6 +218,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   mo.summary_priority =
       static_cast<std::uint32_t>(ms.integer("summary_priority", mo.summary_priority, 0, 1000));
   mo.summary_deadline_s = ms.number("summary_deadline_s", mo.summary_deadline_s, 0.0, 1e7);
+  mo.stall_timeout_s = ms.number("stall_timeout_s", mo.stall_timeout_s, 0.0, 86400.0);
 
   // Exploring robots' planner: section, checked on its own first so an error names it, not a robot.
   if (top.has("planner")) (void)planning::read_planner_config(top.child("planner"));
@@ -379,6 +380,7 @@ std::string mothership_config_yaml(const MissionOptions& m, const std::filesyste
   root["products"]["summary_deadline_s"] = mo.summary_deadline_s;
   root["dds"]["domain_id"] = m.domain_id;
   root["dds"]["transport"] = m.transport;
+  root["dds"]["stall_timeout_s"] = mo.stall_timeout_s;
   io::yaml::write_dds_network(network_of(m, "mothership"), root["dds"]);
   YAML::Emitter out;
   out.SetDoublePrecision(17);

@@ -7,6 +7,8 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <iostream>
+#include <set>
+#include <sstream>
 
 #include "speleo/gmm/compact_codec.hpp"
 #include "speleo/idl/keyframe_message.hpp"
@@ -86,11 +88,16 @@ struct MothershipService::Product {
 class MothershipService::Dds {
  public:
   Dds(MothershipService& owner, const MothershipOptions& o)
-      : participant_(participant_options(o)), keyframe_listener_(owner), odometry_listener_(owner) {
+      : participant_(participant_options(o)),
+        keyframe_listener_(owner),
+        odometry_listener_(owner),
+        status_listener_(owner) {
     limits_.max_components = o.keyframes.max_components;
     limits_.weight_tolerance = o.keyframes.weight_tolerance;
     keyframes_ = std::make_unique<OwnedReader<speleo::KeyframePubSubType>>(participant_, idl::kKeyframes,
                                                                            &keyframe_listener_);
+    status_ = std::make_unique<OwnedReader<speleo::RobotStatusPubSubType>>(participant_, idl::kRobotStatus,
+                                                                           &status_listener_);
     odometry_ = std::make_unique<OwnedReader<speleo::OdometryPubSubType>>(participant_, idl::kOdometry,
                                                                           &odometry_listener_);
     if (o.products.enabled) {
@@ -109,7 +116,17 @@ class MothershipService::Dds {
     baseline_.reset();
     products_.reset();
     odometry_.reset();
+    status_.reset();
     keyframes_.reset();
+  }
+
+  /// A new keyframe reader (a new GUID): every robot's writer matches it afresh and serves its whole
+  /// transient-local history (qos/stall_detector.hpp says why). Called by the fusion thread only, the
+  /// reader's only user.
+  void recreate_keyframe_reader() {
+    keyframes_.reset();
+    keyframes_ = std::make_unique<OwnedReader<speleo::KeyframePubSubType>>(participant_, idl::kKeyframes,
+                                                                           &keyframe_listener_);
   }
 
   [[nodiscard]] bool write(const speleo::MapProduct& p) { return products_ && products_->write(p); }
@@ -148,7 +165,12 @@ class MothershipService::Dds {
     nlohmann::json j = {{"keyframe_writers_matched", k.matched_writers},
                         {"keyframe_samples_lost", k.samples_lost},
                         {"keyframe_samples_rejected", k.samples_rejected},
+                        {"keyframe_writers_matched_total", k.matched_total},
+                        {"keyframe_writers_unmatched_total", k.unmatched_total},
+                        {"keyframe_writers_alive", k.alive_writers},
+                        {"keyframe_liveliness_lost_total", k.liveliness_lost_total},
                         {"odometry_writers_matched", od.matched_writers},
+                        {"status_writers_matched", status_listener_.events().matched_writers},
                         {"odometry_deadline_misses", od.requested_deadline_missed}};
     if (products_) j["product_readers_matched"] = products_->listener().events().matched_readers;
     return j;
@@ -202,11 +224,29 @@ class MothershipService::Dds {
     std::map<std::uint32_t, std::uint64_t> misses_;
   };
 
+  /// Robots' statuses: how many keyframes each says it published (the stall watch's other half).
+  class StatusListener : public qos::CountingReaderListener {
+   public:
+    explicit StatusListener(MothershipService& owner) : owner_(owner) {}
+    void on_data_available(DataReader* reader) override {
+      speleo::RobotStatus msg;
+      SampleInfo info;
+      while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
+        if (info.valid_data) owner_.on_robot_status(msg.robot_id(), msg.keyframes_published());
+      }
+    }
+
+   private:
+    MothershipService& owner_;
+  };
+
   qos::Participant participant_;
   idl::KeyframeLimits limits_;
   KeyframeListener keyframe_listener_;  // listeners outlive their readers (declared before them)
   OdometryListener odometry_listener_;
+  StatusListener status_listener_;
   std::unique_ptr<OwnedReader<speleo::KeyframePubSubType>> keyframes_;
+  std::unique_ptr<OwnedReader<speleo::RobotStatusPubSubType>> status_;
   std::unique_ptr<OwnedReader<speleo::OdometryPubSubType>> odometry_;
   std::unique_ptr<qos::TopicWriter<speleo::MapProduct, speleo::MapProductPubSubType>> products_;
   std::unique_ptr<BaselineReceiver> baseline_;
@@ -217,6 +257,11 @@ MothershipService::MothershipService(const MothershipOptions& options)
       core_(options,
             (std::filesystem::create_directories(options.output_dir), options.output_dir / "journal.sgj")),
       exporter_(options) {
+  if (options_.method == baselines::MapMethod::kGmm && options_.dds.stall_timeout_s > 0.0) {
+    qos::StallOptions so;
+    so.timeout = std::chrono::milliseconds(static_cast<std::int64_t>(options_.dds.stall_timeout_s * 1000.0));
+    stall_.emplace(so);
+  }
   const ReplayReport r = core_.replay_report();
   std::cerr << "speleo-mothership: journal " << (options_.output_dir / "journal.sgj").string()
             << ": replayed " << r.records << " keyframes";
@@ -258,10 +303,12 @@ void MothershipService::fusion_loop() {
   for (;;) {
     {
       std::unique_lock lock(fusion_mutex_);
-      fusion_wake_.wait(lock, [&] { return fusion_stop_ || keyframes_pending_; });
+      fusion_wake_.wait_for(lock, std::chrono::seconds(1),
+                            [&] { return fusion_stop_ || keyframes_pending_; });
       if (fusion_stop_) return;
       keyframes_pending_ = false;  // a sample arriving from now on sets it again
     }
+    watch_for_stalls();
     for (;;) {
       const std::vector<IncomingKeyframe> batch = dds_->take_keyframes(kMaxBatch);
       if (batch.empty()) break;
@@ -271,8 +318,43 @@ void MothershipService::fusion_loop() {
   }
 }
 
+void MothershipService::on_robot_status(std::uint32_t robot_id, std::uint64_t keyframes_published) {
+  if (!stall_) return;
+  const std::lock_guard lock(stall_mutex_);
+  stall_->on_status(robot_id, keyframes_published, std::chrono::steady_clock::now());
+}
+
+void MothershipService::watch_for_stalls() {
+  if (!stall_) return;
+  const auto now = std::chrono::steady_clock::now();
+  std::vector<std::uint32_t> stalled;
+  std::ostringstream why;
+  {
+    const std::lock_guard lock(stall_mutex_);
+    stalled = stall_->stalled(now);
+    if (stalled.empty()) return;
+    for (const std::uint32_t id : stalled) {
+      const qos::StallDetector::Source& s = stall_->sources().at(id);
+      why << " robot " << id << " (reports " << s.published << " published, " << s.held << " held)";
+    }
+    stall_->reset(now);
+  }
+  std::cerr << "speleo-mothership: no keyframe for " << options_.dds.stall_timeout_s << " s from" << why.str()
+            << ": recreating the keyframe reader" << std::endl;
+  dds_->recreate_keyframe_reader();
+  const std::lock_guard lock(mutex_);
+  ++counters_.keyframe_reader_recreations;
+}
+
 void MothershipService::on_keyframes(const std::vector<IncomingKeyframe>& batch) {
   std::vector<OfferResult> results = core_.offer_batch(batch);  // one journal write + fdatasync
+  if (stall_) {
+    std::set<std::uint32_t> robots;
+    for (const IncomingKeyframe& kf : batch) robots.insert(kf.robot_id);
+    const auto now = std::chrono::steady_clock::now();
+    const std::lock_guard lock(stall_mutex_);
+    for (const std::uint32_t id : robots) stall_->on_samples(id, core_.held_keyframes(id), now);
+  }
   {
     const std::lock_guard lock(mutex_);
     ++counters_.batches;
@@ -471,6 +553,7 @@ ServiceState MothershipService::service_state() const {
       {"product_write_failures", c.product_write_failures},
       {"exports", c.exports},
       {"export_failures", c.export_failures},
+      {"keyframe_reader_recreations", c.keyframe_reader_recreations},
       {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count()}};
   if (dds_) s.extra["dds"] = dds_->events();
   if (dds_ && dds_->baseline()) s.extra["baseline"] = dds_->baseline()->summary_json();

@@ -173,6 +173,9 @@ TEST(OptionsTest, LoadsAndNamesBadFields) {
   EXPECT_DOUBLE_EQ(o.reduction.max_divergence, 0.05);
   EXPECT_DOUBLE_EQ(o.exports.period_s, 2.0);
   EXPECT_EQ(o.dds.domain_id, 61u);
+  EXPECT_DOUBLE_EQ(o.dds.stall_timeout_s, 10.0);  // the stall watch is on unless a config turns it off
+  test::write_file(dir / "off.yaml", "dds: {stall_timeout_s: 0}\n");
+  EXPECT_DOUBLE_EQ(load_mothership_options(dir / "off.yaml").dds.stall_timeout_s, 0.0);
   const auto fails_with = [&](const std::string& yaml, const std::string& field) {
     test::write_file(dir / "bad.yaml", yaml);
     try {
@@ -191,6 +194,7 @@ TEST(OptionsTest, LoadsAndNamesBadFields) {
       "robots[1].id");
   fails_with("keyframes: {max_components: 5000}\n", "keyframes.max_components");
   fails_with("dds: {transport: tcp}\n", "dds.transport");
+  fails_with("dds: {stall_timeout_s: -1}\n", "dds.stall_timeout_s");
   fails_with("exprots: {}\n", "exprots");
 }
 

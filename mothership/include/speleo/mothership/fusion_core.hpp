@@ -94,6 +94,8 @@ class FusionCore {
 
   [[nodiscard]] CoreSnapshot snapshot() const;
   [[nodiscard]] std::size_t keyframe_count() const;
+  /// Distinct keyframes of @p robot_id held (journalled and fused, replayed ones included).
+  [[nodiscard]] std::uint64_t held_keyframes(std::uint32_t robot_id) const;
   [[nodiscard]] std::size_t component_count() const;
   [[nodiscard]] std::size_t memory_bytes() const;
   [[nodiscard]] ReplayReport replay_report() const;

@@ -86,6 +86,10 @@ struct DdsSettings {
   std::uint32_t domain_id = 0;
   std::string transport = "udp";       ///< udp | shm
   io::yaml::DdsNetworkFields network;  ///< interfaces, initial peers, discovery server (unset: loopback)
+  /// method gmm: the keyframe reader is recreated when a robot's status reports more keyframes than the
+  /// mothership holds and none of its keyframes arrived for this long while its status is fresh
+  /// (qos/stall_detector.hpp says why); 0 turns the watch off.
+  double stall_timeout_s = 10.0;
 };
 
 /// @brief Everything speleo-mothership needs.

@@ -21,6 +21,13 @@
 /// batch, so the batch grows with the load and the disk bounds latency, not throughput. Durability contract
 /// (fusion_core.hpp): a kill -9 loses nothing that an export or a product showed as fused; the batch in
 /// flight is re-delivered by the robots' transient-local writer history when the mothership restarts.
+///
+/// Stall watch (method gmm, dds.stall_timeout_s > 0): the service also reads speleo/robot_status; when a
+/// robot reports more keyframes published than the mothership holds, its status is fresh and none of its
+/// keyframes arrived for the timeout, the keyframe reader is recreated (summary.json
+/// service.keyframe_reader_recreations) and the robots' writers serve their history to the new one;
+/// duplicates are dropped by sequence number. This is how the mothership recovers from a robot link outage
+/// longer than the discovery lease (qos/stall_detector.hpp tells the Fast DDS 2.9 story).
 
 #include <atomic>
 #include <chrono>
@@ -29,11 +36,13 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "speleo/mothership/exporter.hpp"
 #include "speleo/mothership/fusion_core.hpp"
 #include "speleo/mothership/mothership_options.hpp"
+#include "speleo/qos/stall_detector.hpp"
 
 namespace speleo::mothership {
 
@@ -52,6 +61,7 @@ struct ServiceCounters {
   std::uint64_t product_write_failures = 0;
   std::uint64_t exports = 0;
   std::uint64_t export_failures = 0;
+  std::uint64_t keyframe_reader_recreations = 0;  ///< stall watch (qos/stall_detector.hpp)
 };
 
 class MothershipService {
@@ -77,6 +87,9 @@ class MothershipService {
 
   void keyframes_available();  // the reader's listener: wake the fusion thread
   void fusion_loop();
+  void on_robot_status(std::uint32_t robot_id, std::uint64_t keyframes_published);
+  /// The fusion thread, at least once a second: recreates the keyframe reader when a robot is stalled.
+  void watch_for_stalls();
   void on_keyframes(const std::vector<IncomingKeyframe>& batch);
   void on_odometry(std::uint32_t robot_id, std::uint64_t stamp_ns,
                    const Eigen::Vector3f& position_robot_frame);
@@ -112,6 +125,8 @@ class MothershipService {
   std::condition_variable fusion_wake_;
   bool keyframes_pending_ = false;
   bool fusion_stop_ = false;
+  std::mutex stall_mutex_;
+  std::optional<qos::StallDetector> stall_;  ///< method gmm with dds.stall_timeout_s > 0
 
   std::unique_ptr<Dds> dds_;
   std::thread product_thread_;

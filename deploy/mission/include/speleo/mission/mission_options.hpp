@@ -111,6 +111,7 @@ struct MissionMothership {
   double keyframe_deadline_s = 600.0;
   std::uint32_t summary_priority = 2;
   double summary_deadline_s = 3600.0;
+  double stall_timeout_s = 10.0;  ///< the mothership's keyframe stall watch (dds.stall_timeout_s; 0: off)
 };
 
 /// @brief The mission.
