@@ -1,6 +1,6 @@
 #include "speleo/occupancy/detail/batched_walk.hpp"
 
-#include <limits>
+#include <algorithm>
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -45,133 +45,127 @@ void walk_one(const PreparedRay& r, std::uint8_t* marks, std::uint8_t value) {
   }
 }
 
-void walk_scalar(std::span<const PreparedRay> rays, std::uint8_t* marks, std::uint8_t value) {
-  for (const PreparedRay& r : rays) walk_one(r, marks, value);
+void walk_scalar(std::span<const PreparedRay> rays, std::span<const std::uint32_t> order, std::uint8_t* marks,
+                 std::uint8_t value) {
+  for (const std::uint32_t i : order) walk_one(rays[i], marks, value);
 }
 
 #if SPELEO_WALK_HAS_AVX2_KERNEL
 
-enum { kT0, kT1, kT2, kD0, kD1, kD2, kS0, kS1, kS2, kIndex, kEnd, kLength, kFields };
+static_assert(sizeof(PreparedRay) == 12 * sizeof(double), "PreparedRay is read as three quads of doubles");
 
-/// The walk's state: four rays in the four double lanes of AVX2 registers.
-struct alignas(32) Lanes {
-  double v[kFields][4];
+/// Four rays in the four double lanes: their walk state (t_max, index), their constants and which lanes
+/// still hold a ray that has not ended.
+struct Group {
+  __m256d t0, t1, t2, index;
+  __m256d d0, d1, d2, s0, s1, s2, end, length;
+  __m256d alive;
 };
 
-/// One step of the four rays of @p g, whose t_max and index are in registers (computeRayKeys' loop body);
-/// returns the mask of lanes whose ray ended (their new cell is not visited).
-__attribute__((target("avx2"))) inline int step_lanes(__m256d& t0, __m256d& t1, __m256d& t2, __m256d& index,
-                                                      const Lanes& g) {
-  const __m256d c01 = _mm256_cmp_pd(t0, t1, _CMP_LT_OQ);
-  const __m256d c02 = _mm256_cmp_pd(t0, t2, _CMP_LT_OQ);
-  const __m256d c12 = _mm256_cmp_pd(t1, t2, _CMP_LT_OQ);
+/// Columns of the 4x4 matrix whose rows are @p r0 .. @p r3.
+__attribute__((target("avx2"))) inline void transpose(__m256d r0, __m256d r1, __m256d r2, __m256d r3,
+                                                      __m256d& c0, __m256d& c1, __m256d& c2, __m256d& c3) {
+  const __m256d a = _mm256_unpacklo_pd(r0, r1), b = _mm256_unpackhi_pd(r0, r1);
+  const __m256d c = _mm256_unpacklo_pd(r2, r3), d = _mm256_unpackhi_pd(r2, r3);
+  c0 = _mm256_permute2f128_pd(a, c, 0x20);
+  c1 = _mm256_permute2f128_pd(b, d, 0x20);
+  c2 = _mm256_permute2f128_pd(a, c, 0x31);
+  c3 = _mm256_permute2f128_pd(b, d, 0x31);
+}
+
+/// Loads up to four rays (order[0 .. count)) into @p g and marks their origins' voxels; lanes without a ray
+/// repeat the first one but are dead from the start.
+__attribute__((target("avx2"))) inline void load_group(const PreparedRay* rays, const std::uint32_t* order,
+                                                       std::size_t count, Group& g, std::uint8_t* marks,
+                                                       std::uint8_t value) {
+  const double* row[4];
+  for (std::size_t l = 0; l < 4; ++l) {
+    const PreparedRay& r = rays[order[l < count ? l : 0]];
+    row[l] = &r.t_max[0];
+    marks[static_cast<std::uint32_t>(r.index)] = value;
+  }
+  __m256d q[4][3];
+  for (int l = 0; l < 4; ++l) {
+    for (int k = 0; k < 3; ++k) q[l][k] = _mm256_loadu_pd(row[l] + 4 * k);
+  }
+  transpose(q[0][0], q[1][0], q[2][0], q[3][0], g.t0, g.t1, g.t2, g.d0);
+  transpose(q[0][1], q[1][1], q[2][1], q[3][1], g.d1, g.d2, g.s0, g.s1);
+  transpose(q[0][2], q[1][2], q[2][2], q[3][2], g.s2, g.index, g.end, g.length);
+  const __m256d lane = _mm256_set_pd(3.0, 2.0, 1.0, 0.0);
+  g.alive = _mm256_cmp_pd(lane, _mm256_set1_pd(static_cast<double>(count)), _CMP_LT_OQ);
+}
+
+/// One step of the four rays of @p g (computeRayKeys' loop body): a lane whose ray ends dies (its new cell
+/// is not visited), the others mark their new cell; dead lanes write the scratch byte. Returns the live
+/// lanes' mask.
+__attribute__((target("avx2"))) inline int step_group(Group& g, __m256d scratch, std::uint8_t* marks,
+                                                      std::uint8_t value) {
+  const __m256d c01 = _mm256_cmp_pd(g.t0, g.t1, _CMP_LT_OQ);
+  const __m256d c02 = _mm256_cmp_pd(g.t0, g.t2, _CMP_LT_OQ);
+  const __m256d c12 = _mm256_cmp_pd(g.t1, g.t2, _CMP_LT_OQ);
   const __m256d m0 = _mm256_and_pd(c01, c02);
   const __m256d m1 = _mm256_andnot_pd(c01, c12);
   const __m256d m01 = _mm256_or_pd(m0, m1);
   // t += chosen ? t_delta : +0.0 (exact), as OctoMap's tMax[dim] += tDelta[dim].
-  t0 = _mm256_add_pd(t0, _mm256_and_pd(m0, _mm256_load_pd(g.v[kD0])));
-  t1 = _mm256_add_pd(t1, _mm256_and_pd(m1, _mm256_load_pd(g.v[kD1])));
-  t2 = _mm256_add_pd(t2, _mm256_andnot_pd(m01, _mm256_load_pd(g.v[kD2])));
-  const __m256d step = _mm256_or_pd(
-      _mm256_or_pd(_mm256_and_pd(m0, _mm256_load_pd(g.v[kS0])), _mm256_and_pd(m1, _mm256_load_pd(g.v[kS1]))),
-      _mm256_andnot_pd(m01, _mm256_load_pd(g.v[kS2])));
-  index = _mm256_add_pd(index, step);
-  const __m256d nearest = _mm256_min_pd(_mm256_min_pd(t0, t1), t2);
-  const __m256d done = _mm256_or_pd(_mm256_cmp_pd(index, _mm256_load_pd(g.v[kEnd]), _CMP_EQ_OQ),
-                                    _mm256_cmp_pd(nearest, _mm256_load_pd(g.v[kLength]), _CMP_GT_OQ));
-  return _mm256_movemask_pd(done);
-}
-
-/// The lanes' cell indices as int32; the clamp to [0, window size] only guards memory (the precondition keeps
-/// every index in the window).
-__attribute__((target("avx2"))) inline __m128i clamp_cells(__m256d index, __m256d scratch) {
-  return _mm256_cvttpd_epi32(_mm256_min_pd(_mm256_max_pd(index, _mm256_setzero_pd()), scratch));
-}
-
-__attribute__((target("avx2"))) inline void store_cells(std::uint8_t* marks, __m128i cells,
-                                                        std::uint8_t value) {
+  g.t0 = _mm256_add_pd(g.t0, _mm256_and_pd(m0, g.d0));
+  g.t1 = _mm256_add_pd(g.t1, _mm256_and_pd(m1, g.d1));
+  g.t2 = _mm256_add_pd(g.t2, _mm256_andnot_pd(m01, g.d2));
+  const __m256d step = _mm256_or_pd(_mm256_or_pd(_mm256_and_pd(m0, g.s0), _mm256_and_pd(m1, g.s1)),
+                                    _mm256_andnot_pd(m01, g.s2));
+  g.index = _mm256_add_pd(g.index, step);
+  const __m256d nearest = _mm256_min_pd(_mm256_min_pd(g.t0, g.t1), g.t2);
+  const __m256d done =
+      _mm256_or_pd(_mm256_cmp_pd(g.index, g.end, _CMP_EQ_OQ), _mm256_cmp_pd(nearest, g.length, _CMP_GT_OQ));
+  g.alive = _mm256_andnot_pd(done, g.alive);
+  // The clamp to [0, window size] only guards memory (the precondition keeps live lanes in the window).
+  const __m128i cells = _mm256_cvttpd_epi32(_mm256_min_pd(
+      _mm256_max_pd(_mm256_blendv_pd(scratch, g.index, g.alive), _mm256_setzero_pd()), scratch));
   marks[static_cast<std::uint32_t>(_mm_cvtsi128_si32(cells))] = value;
   marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 1))] = value;
   marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 2))] = value;
   marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 3))] = value;
+  return _mm256_movemask_pd(g.alive);
 }
 
-/// Two groups of four rays, stepped together so that their dependency chains overlap; a lane whose ray ends
-/// takes the next ray (idle lanes, once the rays run out, walk in place on the scratch byte
-/// marks[window_size]).
-__attribute__((target("avx2"))) void walk_avx2(std::span<const PreparedRay> rays, std::uint8_t* marks,
-                                               std::uint32_t window_size, std::uint8_t value) {
-  constexpr int kGroups = 2;
-  Lanes g[kGroups];
-  std::size_t next = 0;
-  int active = 0;
-  const auto load = [&](Lanes& lanes, int l) {
-    if (next < rays.size()) {
-      const PreparedRay& r = rays[next++];
-      for (int i = 0; i < 3; ++i) {
-        lanes.v[kT0 + i][l] = r.t_max[i];
-        lanes.v[kD0 + i][l] = r.t_delta[i];
-        lanes.v[kS0 + i][l] = r.index_step[i];
-      }
-      lanes.v[kIndex][l] = r.index;
-      lanes.v[kEnd][l] = r.end_index;
-      lanes.v[kLength][l] = r.length;
-      marks[static_cast<std::uint32_t>(r.index)] = value;
-      ++active;
-    } else {  // idle: always steps axis 0 by 0 voxels, never ends
-      const double idle[kFields] = {0.0,
-                                    std::numeric_limits<double>::max(),
-                                    std::numeric_limits<double>::max(),
-                                    1.0,
-                                    0.0,
-                                    0.0,
-                                    0.0,
-                                    0.0,
-                                    0.0,
-                                    static_cast<double>(window_size),
-                                    -1.0,
-                                    std::numeric_limits<double>::infinity()};
-      for (int f = 0; f < kFields; ++f) lanes.v[f][l] = idle[f];
-    }
-  };
-  for (Lanes& lanes : g) {
-    for (int l = 0; l < 4; ++l) load(lanes, l);
+/// Loads the next (up to) four rays of @p order into @p g and advances @p next; returns whether there was
+/// one (else all lanes of @p g are dead).
+__attribute__((target("avx2"))) inline int take_group(std::span<const PreparedRay> rays,
+                                                      std::span<const std::uint32_t> order, std::size_t& next,
+                                                      Group& g, std::uint8_t* marks, std::uint8_t value) {
+  const std::size_t count = std::min<std::size_t>(4, order.size() - next);
+  if (count == 0) {
+    g.alive = _mm256_setzero_pd();
+    return 0;
   }
-  if (active == 0) return;
+  load_group(rays.data(), order.data() + next, count, g, marks, value);
+  next += count;
+  return 1;
+}
 
+/// Two groups of four rays, stepped together so that their dependency chains overlap; a group steps until
+/// all four of its rays have ended, then takes the next four (rays of similar length side by side in
+/// @p order waste few steps).
+__attribute__((target("avx2"))) void walk_avx2(std::span<const PreparedRay> rays,
+                                               std::span<const std::uint32_t> order, std::uint8_t* marks,
+                                               std::uint32_t window_size, std::uint8_t value) {
   const __m256d scratch = _mm256_set1_pd(static_cast<double>(window_size));
-  while (true) {
-    __m256d a0 = _mm256_load_pd(g[0].v[kT0]), a1 = _mm256_load_pd(g[0].v[kT1]),
-            a2 = _mm256_load_pd(g[0].v[kT2]), ai = _mm256_load_pd(g[0].v[kIndex]);
-    __m256d b0 = _mm256_load_pd(g[1].v[kT0]), b1 = _mm256_load_pd(g[1].v[kT1]),
-            b2 = _mm256_load_pd(g[1].v[kT2]), bi = _mm256_load_pd(g[1].v[kIndex]);
-    int ended_a, ended_b;
-    while (true) {
-      ended_a = step_lanes(a0, a1, a2, ai, g[0]);
-      ended_b = step_lanes(b0, b1, b2, bi, g[1]);
-      if ((ended_a | ended_b) != 0) break;
-      store_cells(marks, clamp_cells(ai, scratch), value);
-      store_cells(marks, clamp_cells(bi, scratch), value);
-    }
-    const int ended[kGroups] = {ended_a, ended_b};
-    const __m256d t[kGroups][4] = {{a0, a1, a2, ai}, {b0, b1, b2, bi}};
-    for (int k = 0; k < kGroups; ++k) {
-      _mm256_store_pd(g[k].v[kT0], t[k][0]);
-      _mm256_store_pd(g[k].v[kT1], t[k][1]);
-      _mm256_store_pd(g[k].v[kT2], t[k][2]);
-      _mm256_store_pd(g[k].v[kIndex], t[k][3]);
-      alignas(16) std::int32_t cell[4];
-      _mm_store_si128(reinterpret_cast<__m128i*>(cell), clamp_cells(t[k][3], scratch));
-      for (int l = 0; l < 4; ++l) {
-        if ((ended[k] >> l) & 1) {
-          --active;
-          load(g[k], l);
-        } else {
-          marks[static_cast<std::uint32_t>(cell[l])] = value;
-        }
-      }
-    }
-    if (active == 0) return;
+  const std::size_t n = order.size();
+  std::size_t next = 0;
+  const auto take = [&](Group& g) { return take_group(rays, order, next, g, marks, value); };
+  Group a{}, b{};
+  int live_a = take(a), live_b = take(b);
+  while (next < n) {
+    do {
+      live_a = step_group(a, scratch, marks, value);
+      live_b = step_group(b, scratch, marks, value);
+    } while ((live_a != 0) & (live_b != 0));
+    if (live_a == 0) live_a = take(a);
+    if (live_b == 0) live_b = take(b);
+  }
+  // Out of rays: step both until both have ended (a group with none left steps in place on the scratch byte).
+  while ((live_a | live_b) != 0) {
+    live_a = step_group(a, scratch, marks, value);
+    live_b = step_group(b, scratch, marks, value);
   }
 }
 
@@ -189,18 +183,30 @@ WalkKernel resolve_kernel(WalkKernel requested) {
   return WalkKernel::scalar;
 }
 
-void walk_rays(std::span<const PreparedRay> rays, std::uint8_t* marks, std::uint32_t window_size,
-               std::uint8_t value, WalkKernel kernel) {
+void walk_rays(std::span<const PreparedRay> rays, std::span<const std::uint32_t> order, std::uint8_t* marks,
+               std::uint32_t window_size, std::uint8_t value, WalkKernel kernel) {
   switch (resolve_kernel(kernel)) {
 #if SPELEO_WALK_HAS_AVX2_KERNEL
     case WalkKernel::avx2:
-      walk_avx2(rays, marks, window_size, value);
+      walk_avx2(rays, order, marks, window_size, value);
       return;
 #endif
     default:
-      walk_scalar(rays, marks, value);
+      walk_scalar(rays, order, marks, value);
       return;
   }
+}
+
+void order_by_steps(std::span<const std::uint32_t> steps, std::vector<std::uint32_t>& order) {
+  constexpr std::uint32_t kBuckets = 1024;
+  std::uint32_t top = 0;
+  for (const std::uint32_t s : steps) top = std::max(top, std::min(s, kBuckets - 1));
+  std::uint32_t start[kBuckets + 1];
+  std::fill(start, start + top + 2, 0u);
+  for (const std::uint32_t s : steps) ++start[std::min(s, kBuckets - 1) + 1];
+  for (std::uint32_t b = 1; b <= top; ++b) start[b] += start[b - 1];
+  order.resize(steps.size());
+  for (std::uint32_t i = 0; i < steps.size(); ++i) order[start[std::min(steps[i], kBuckets - 1)]++] = i;
 }
 
 }  // namespace speleo::occupancy::detail

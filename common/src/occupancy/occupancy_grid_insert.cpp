@@ -64,12 +64,6 @@ void OccupancyGrid::extend_box(std::uint32_t x, std::uint32_t y, std::uint32_t z
   box_hi_ = {std::max(box_hi_[0], x), std::max(box_hi_[1], y), std::max(box_hi_[2], z)};
 }
 
-void OccupancyGrid::walk_prepared() {
-  detail::walk_rays(prepared_, batch_mark_.data(), static_cast<std::uint32_t>(values_.size()), kFree,
-                    kernel_);
-  prepared_.clear();
-}
-
 void OccupancyGrid::trace_clipped(const Eigen::Vector3f& origin, const Eigen::Vector3f& end) {
   const std::uint32_t off[3] = {static_cast<std::uint32_t>(offset_[0]),
                                 static_cast<std::uint32_t>(offset_[1]),
@@ -231,31 +225,49 @@ void OccupancyGrid::insert_from_outside(const Eigen::Vector3f& origin,
   }
 }
 
+detail::OriginTerms OccupancyGrid::origin_terms(const Eigen::Vector3f& origin, std::uint32_t ol[3]) const {
+  // border = voxel centre + (float)(step * resolution / 2), as detail::setup_ray.
+  detail::OriginTerms o;
+  const double half = static_cast<float>(lattice_.resolution() * 0.5);
+  for (int i = 0; i < 3; ++i) {
+    const std::int32_t k = lattice_.key(origin[i], i);
+    ol[i] = static_cast<std::uint32_t>(k) - static_cast<std::uint32_t>(offset_[i]);
+    const double centre = lattice_.centre(k, i);
+    o.up[i] = (centre + half) - static_cast<double>(origin[i]);
+    o.down[i] = (centre + -half) - static_cast<double>(origin[i]);
+  }
+  o.stride[0] = 1.0;
+  o.stride[1] = static_cast<double>(dims_[0]);
+  o.stride[2] = static_cast<double>(dims_[0]) * static_cast<double>(dims_[1]);
+  o.resolution = lattice_.resolution();
+  o.index = index(ol[0], ol[1], ol[2]);
+  return o;
+}
+
+void OccupancyGrid::walk_staged(const detail::OriginTerms& origin) {
+  if (staged_ == 0) return;
+  const std::size_t n = staged_;
+  prepared_.resize(n);
+  const detail::StagedRays rays = {
+      {stage_d_.data(), stage_d_.data() + kStage, stage_d_.data() + 2 * kStage}, stage_end_.data(), n};
+  detail::prepare_rays(origin, rays, prepared_.data(), kernel_);
+  detail::order_by_steps(std::span<const std::uint32_t>(stage_steps_.data(), n), walk_order_);
+  detail::walk_rays(prepared_, walk_order_, batch_mark_.data(), static_cast<std::uint32_t>(values_.size()),
+                    kFree, kernel_);
+  staged_ = 0;
+}
+
 void OccupancyGrid::insert_from_inside(const Eigen::Vector3f& origin, std::span<const Eigen::Vector3f> points,
                                        const InsertOptions& options, InsertStats& stats) {
-  const double res = lattice_.resolution();
   const std::uint32_t off[3] = {static_cast<std::uint32_t>(offset_[0]),
                                 static_cast<std::uint32_t>(offset_[1]),
                                 static_cast<std::uint32_t>(offset_[2])};
-  const double stride[3] = {1.0, static_cast<double>(dims_[0]),
-                            static_cast<double>(dims_[0]) * static_cast<double>(dims_[1])};
-  // detail::setup_ray's terms that depend on the origin only: its key and (border - origin) per direction,
-  // border = voxel centre + (float)(step * resolution / 2).
-  std::int32_t ok[3];
   std::uint32_t ol[3];
-  double up[3], down[3];
-  const double half = static_cast<float>(res * 0.5);
-  for (int i = 0; i < 3; ++i) {
-    ok[i] = lattice_.key(origin[i], i);
-    ol[i] = static_cast<std::uint32_t>(ok[i]) - off[i];
-    const double centre = lattice_.centre(ok[i], i);
-    up[i] = (centre + half) - static_cast<double>(origin[i]);
-    down[i] = (centre + -half) - static_cast<double>(origin[i]);
-  }
-  const double origin_index = index(ol[0], ol[1], ol[2]);
+  const detail::OriginTerms terms = origin_terms(origin, ol);
   const bool limited = options.max_range >= 0.0;
   const float max_range_f = static_cast<float>(options.max_range);
   std::uint32_t lo[3] = {dims_[0], dims_[1], dims_[2]}, hi[3] = {0, 0, 0};
+  const auto distance = [](std::uint32_t a, std::uint32_t b) { return a > b ? a - b : b - a; };
 
   for (const Eigen::Vector3f& p : points) {
     std::int32_t k[3];
@@ -302,32 +314,14 @@ void OccupancyGrid::insert_from_inside(const Eigen::Vector3f& origin, std::span<
     }
     const std::uint32_t end_index = index(e[0], e[1], e[2]);
     if (hit) batch_hits_.push_back(end_index);
-    if (k[0] == ok[0] && k[1] == ok[1] && k[2] == ok[2]) continue;  // one voxel: nothing traversed
-
-    // detail::setup_ray, operation for operation.
-    const float norm_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    const float length = static_cast<float>(std::sqrt(static_cast<double>(norm_sq)));
-    detail::PreparedRay& r = prepared_.emplace_back();
-    for (int i = 0; i < 3; ++i) {
-      const float di = d[i] / length;
-      if (di > 0.0f) {
-        r.t_max[i] = up[i] / static_cast<double>(di);
-        r.t_delta[i] = res / std::fabs(di);
-        r.index_step[i] = stride[i];
-      } else if (di < 0.0f) {
-        r.t_max[i] = down[i] / static_cast<double>(di);
-        r.t_delta[i] = res / std::fabs(di);
-        r.index_step[i] = -stride[i];
-      } else {
-        r.t_max[i] = r.t_delta[i] = std::numeric_limits<double>::max();
-        r.index_step[i] = 0.0;
-      }
-    }
-    r.index = origin_index;
-    r.end_index = end_index;
-    r.length = length;
-    if (prepared_.size() >= 512) walk_prepared();  // keep the batch's rays in cache
+    const std::uint32_t steps = distance(e[0], ol[0]) + distance(e[1], ol[1]) + distance(e[2], ol[2]);
+    if (steps == 0) continue;  // one voxel: nothing traversed
+    for (int i = 0; i < 3; ++i) stage_d_[i * kStage + staged_] = d[i];
+    stage_end_[staged_] = end_index;
+    stage_steps_[staged_] = steps;
+    if (++staged_ == kStage) walk_staged(terms);  // keep the batch's rays in cache
   }
+  walk_staged(terms);
   if (lo[0] <= hi[0]) {
     extend_box(ol[0], ol[1], ol[2]);
     extend_box(lo[0] - 1, lo[1] - 1, lo[2] - 1);
@@ -371,7 +365,6 @@ InsertStats OccupancyGrid::insert_points(const Eigen::Vector3f& origin,
   } else {
     insert_from_outside(origin, points, options, stats);
   }
-  walk_prepared();
   // An end voxel is occupied even where another ray of the batch passed through it.
   for (std::uint32_t idx : batch_hits_) batch_mark_[idx] = kHit;
   commit_batch(stats);

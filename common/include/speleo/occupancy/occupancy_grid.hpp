@@ -194,7 +194,10 @@ class OccupancyGrid {
   bool keys_in_range(const Eigen::Vector3f& p, std::int32_t key[3]) const;
   /// Marks the voxels the ray traverses (not its end) inside the window.
   void trace_clipped(const Eigen::Vector3f& origin, const Eigen::Vector3f& end);
-  void walk_prepared();
+  /// detail::setup_ray's origin terms for the batch's origin; sets @p ol to the origin's cell.
+  [[nodiscard]] detail::OriginTerms origin_terms(const Eigen::Vector3f& origin, std::uint32_t ol[3]) const;
+  /// Sets up and walks the staged rays (detail::prepare_rays, walk_rays in order of length).
+  void walk_staged(const detail::OriginTerms& origin);
   void extend_box(std::uint32_t x, std::uint32_t y, std::uint32_t z);
   void commit_batch(InsertStats& stats);
   void record(std::uint32_t index) {
@@ -212,7 +215,15 @@ class OccupancyGrid {
   float hit_, miss_, clamp_min_, clamp_max_, occupied_, free_;
   std::vector<float> values_;
   std::vector<std::uint8_t> batch_mark_;  // all kNone between batches; one scratch byte past the window
+  // Rays from an origin in the window, staged for walk_staged: end - origin per axis (kStage floats each),
+  // end index, Manhattan key distance origin -> end.
+  static constexpr std::size_t kStage = 512;
+  std::vector<float> stage_d_ = std::vector<float>(3 * kStage);
+  std::vector<std::uint32_t> stage_end_ = std::vector<std::uint32_t>(kStage);
+  std::vector<std::uint32_t> stage_steps_ = std::vector<std::uint32_t>(kStage);
+  std::size_t staged_ = 0;
   std::vector<detail::PreparedRay> prepared_;
+  std::vector<std::uint32_t> walk_order_;
   std::vector<std::uint32_t> batch_hits_;
   std::array<std::uint32_t, 3> box_lo_{}, box_hi_{};  // cells a batch marked lie in [lo, hi]; lo > hi: none
   detail::WalkKernel kernel_ = detail::WalkKernel::automatic;

@@ -18,6 +18,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <vector>
 
 namespace speleo::occupancy::detail {
 
@@ -31,6 +32,22 @@ struct PreparedRay {
   double length;         ///< OctoMap's float length, widened
 };
 
+/// @brief detail::setup_ray's terms that depend on the origin only, shared by a batch's rays.
+struct OriginTerms {
+  double up[3];      ///< (voxel centre + (float)(resolution / 2)) - origin, per axis
+  double down[3];    ///< (voxel centre + -(float)(resolution / 2)) - origin, per axis
+  double stride[3];  ///< change of the linear index per voxel on each axis
+  double resolution;
+  double index;  ///< linear index of the origin's voxel
+};
+
+/// @brief Rays from one origin staged for prepare_rays, structure of arrays.
+struct StagedRays {
+  const float* d[3];               ///< end - origin per axis (float, as OctoMap)
+  const std::uint32_t* end_index;  ///< linear index of each end's voxel
+  std::size_t count;
+};
+
 enum class WalkKernel : std::uint8_t {
   automatic,  ///< avx2 when this CPU has it, else scalar
   scalar,     ///< one ray at a time, any CPU
@@ -41,9 +58,22 @@ enum class WalkKernel : std::uint8_t {
 /// narrower one.
 [[nodiscard]] WalkKernel resolve_kernel(WalkKernel requested);
 
+/// Sets out[0 .. rays.count) to the staged rays set up as detail::setup_ray does, operation for operation
+/// (the AVX2 kernel does four rays per iteration with the same IEEE operations). Each ray's end must lie in
+/// another voxel than the origin's.
+void prepare_rays(const OriginTerms& origin, const StagedRays& rays, PreparedRay* out,
+                  WalkKernel kernel = WalkKernel::automatic);
+
 /// Sets marks[i] = @p value for every voxel i the rays visit (the origin's voxel first, the end's voxel
-/// never). @p marks must hold one byte past the window's last index: idle SIMD lanes write there.
-void walk_rays(std::span<const PreparedRay> rays, std::uint8_t* marks, std::uint32_t window_size,
-               std::uint8_t value, WalkKernel kernel = WalkKernel::automatic);
+/// never), walking rays[order[0]], rays[order[1]], ... (the marks do not depend on the order; the AVX2
+/// kernel walks four rays until all four end, so rays of similar length side by side waste fewer steps).
+/// @p marks must hold one byte past the window's last index: ended SIMD lanes write there.
+void walk_rays(std::span<const PreparedRay> rays, std::span<const std::uint32_t> order, std::uint8_t* marks,
+               std::uint32_t window_size, std::uint8_t value, WalkKernel kernel = WalkKernel::automatic);
+
+/// Sets @p order to 0 .. steps.size() - 1 sorted (stably) by @p steps, each ray's step count or an estimate
+/// of it (such as the Manhattan distance between the keys of its origin and its end); a counting sort,
+/// steps beyond 1023 counted as 1023.
+void order_by_steps(std::span<const std::uint32_t> steps, std::vector<std::uint32_t>& order);
 
 }  // namespace speleo::occupancy::detail

@@ -1,0 +1,135 @@
+// detail::prepare_rays: the per-ray part of detail::setup_ray for rays from one origin, one ray at a time or
+// four per iteration in AVX2 lanes (the same IEEE operations, so the same bits).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "speleo/occupancy/detail/batched_walk.hpp"
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define SPELEO_PREPARE_HAS_AVX2_KERNEL 1
+#else
+#define SPELEO_PREPARE_HAS_AVX2_KERNEL 0
+#endif
+
+namespace speleo::occupancy::detail {
+namespace {
+
+void prepare_one(const OriginTerms& o, const float d[3], std::uint32_t end_index, PreparedRay& r) {
+  const float norm_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  const float length = static_cast<float>(std::sqrt(static_cast<double>(norm_sq)));
+  for (int i = 0; i < 3; ++i) {
+    const float di = d[i] / length;
+    if (di > 0.0f) {
+      r.t_max[i] = o.up[i] / static_cast<double>(di);
+      r.t_delta[i] = o.resolution / std::fabs(di);
+      r.index_step[i] = o.stride[i];
+    } else if (di < 0.0f) {
+      r.t_max[i] = o.down[i] / static_cast<double>(di);
+      r.t_delta[i] = o.resolution / std::fabs(di);
+      r.index_step[i] = -o.stride[i];
+    } else {
+      r.t_max[i] = r.t_delta[i] = std::numeric_limits<double>::max();
+      r.index_step[i] = 0.0;
+    }
+  }
+  r.index = o.index;
+  r.end_index = end_index;
+  r.length = length;
+}
+
+void prepare_scalar(const OriginTerms& o, const StagedRays& rays, PreparedRay* out) {
+  for (std::size_t n = 0; n < rays.count; ++n) {
+    const float d[3] = {rays.d[0][n], rays.d[1][n], rays.d[2][n]};
+    prepare_one(o, d, rays.end_index[n], out[n]);
+  }
+}
+
+#if SPELEO_PREPARE_HAS_AVX2_KERNEL
+
+static_assert(sizeof(PreparedRay) == 12 * sizeof(double), "PreparedRay is written as three quads of doubles");
+
+/// Rows of the 4x4 matrix whose columns are @p c0 .. @p c3, stored at @p row[0..3] + @p at.
+__attribute__((target("avx2"))) inline void store_transposed(__m256d c0, __m256d c1, __m256d c2, __m256d c3,
+                                                             double* const row[4], int at) {
+  const __m256d a = _mm256_unpacklo_pd(c0, c1), b = _mm256_unpackhi_pd(c0, c1);
+  const __m256d c = _mm256_unpacklo_pd(c2, c3), d = _mm256_unpackhi_pd(c2, c3);
+  _mm256_storeu_pd(row[0] + at, _mm256_permute2f128_pd(a, c, 0x20));
+  _mm256_storeu_pd(row[1] + at, _mm256_permute2f128_pd(b, d, 0x20));
+  _mm256_storeu_pd(row[2] + at, _mm256_permute2f128_pd(a, c, 0x31));
+  _mm256_storeu_pd(row[3] + at, _mm256_permute2f128_pd(b, d, 0x31));
+}
+
+/// One axis of four rays: t_max, t_delta and the index step from the direction component @p di.
+struct AxisTerms {
+  __m256d t_max, t_delta, step;
+};
+
+__attribute__((target("avx2"))) inline AxisTerms axis_terms(const OriginTerms& o, int i, __m128 di_f) {
+  const __m256d di = _mm256_cvtps_pd(di_f);
+  const __m256d zero = _mm256_setzero_pd();
+  const __m256d pos = _mm256_cmp_pd(di, zero, _CMP_GT_OQ), neg = _mm256_cmp_pd(di, zero, _CMP_LT_OQ);
+  const __m256d moving = _mm256_or_pd(pos, neg);
+  const __m256d none = _mm256_set1_pd(std::numeric_limits<double>::max());
+  const __m256d border = _mm256_blendv_pd(_mm256_set1_pd(o.down[i]), _mm256_set1_pd(o.up[i]), pos);
+  const __m256d abs = _mm256_andnot_pd(_mm256_set1_pd(-0.0), di);
+  const __m256d stride = _mm256_set1_pd(o.stride[i]);
+  AxisTerms t;
+  t.t_max = _mm256_blendv_pd(none, _mm256_div_pd(border, di), moving);
+  t.t_delta = _mm256_blendv_pd(none, _mm256_div_pd(_mm256_set1_pd(o.resolution), abs), moving);
+  t.step = _mm256_or_pd(_mm256_and_pd(pos, stride),
+                        _mm256_and_pd(neg, _mm256_xor_pd(stride, _mm256_set1_pd(-0.0))));
+  return t;
+}
+
+/// Four rays: d[axis][0..3] and end[0..3] in, out[0..3] set.
+__attribute__((target("avx2"))) inline void prepare_four(const OriginTerms& o, const float* const d[3],
+                                                         const std::uint32_t* end,
+                                                         PreparedRay* const out[4]) {
+  const __m128 x = _mm_loadu_ps(d[0]), y = _mm_loadu_ps(d[1]), z = _mm_loadu_ps(d[2]);
+  const __m128 norm_sq = _mm_add_ps(_mm_add_ps(_mm_mul_ps(x, x), _mm_mul_ps(y, y)), _mm_mul_ps(z, z));
+  const __m128 length = _mm256_cvtpd_ps(_mm256_sqrt_pd(_mm256_cvtps_pd(norm_sq)));
+  const AxisTerms a0 = axis_terms(o, 0, _mm_div_ps(x, length));
+  const AxisTerms a1 = axis_terms(o, 1, _mm_div_ps(y, length));
+  const AxisTerms a2 = axis_terms(o, 2, _mm_div_ps(z, length));
+  const __m256d end_index = _mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(end)));
+  // uint32 indices above 2^31 read as negative int32: add 2^32 back.
+  const __m256d wrapped = _mm256_cmp_pd(end_index, _mm256_setzero_pd(), _CMP_LT_OQ);
+  const __m256d end_u = _mm256_add_pd(end_index, _mm256_and_pd(wrapped, _mm256_set1_pd(4294967296.0)));
+  double* const row[4] = {&out[0]->t_max[0], &out[1]->t_max[0], &out[2]->t_max[0], &out[3]->t_max[0]};
+  store_transposed(a0.t_max, a1.t_max, a2.t_max, a0.t_delta, row, 0);
+  store_transposed(a1.t_delta, a2.t_delta, a0.step, a1.step, row, 4);
+  store_transposed(a2.step, _mm256_set1_pd(o.index), end_u, _mm256_cvtps_pd(length), row, 8);
+}
+
+__attribute__((target("avx2"))) void prepare_avx2(const OriginTerms& o, const StagedRays& rays,
+                                                  PreparedRay* out) {
+  std::size_t n = 0;
+  for (; n + 4 <= rays.count; n += 4) {
+    const float* const d[3] = {rays.d[0] + n, rays.d[1] + n, rays.d[2] + n};
+    PreparedRay* const r[4] = {out + n, out + n + 1, out + n + 2, out + n + 3};
+    prepare_four(o, d, rays.end_index + n, r);
+  }
+  const StagedRays tail = {{rays.d[0] + n, rays.d[1] + n, rays.d[2] + n}, rays.end_index + n, rays.count - n};
+  prepare_scalar(o, tail, out + n);
+}
+
+#endif
+
+}  // namespace
+
+void prepare_rays(const OriginTerms& origin, const StagedRays& rays, PreparedRay* out, WalkKernel kernel) {
+  switch (resolve_kernel(kernel)) {
+#if SPELEO_PREPARE_HAS_AVX2_KERNEL
+    case WalkKernel::avx2:
+      prepare_avx2(origin, rays, out);
+      return;
+#endif
+    default:
+      prepare_scalar(origin, rays, out);
+      return;
+  }
+}
+
+}  // namespace speleo::occupancy::detail
