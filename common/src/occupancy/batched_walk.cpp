@@ -16,9 +16,9 @@ namespace {
 void walk_one(const PreparedRay& r, std::uint8_t* marks, std::uint8_t value) {
   double t0 = r.t_max[0], t1 = r.t_max[1], t2 = r.t_max[2];
   const double dt0 = r.t_delta[0], dt1 = r.t_delta[1], dt2 = r.t_delta[2];
-  const auto di0 = static_cast<std::uint32_t>(static_cast<std::int64_t>(r.index_step[0]));
-  const auto di1 = static_cast<std::uint32_t>(static_cast<std::int64_t>(r.index_step[1]));
-  const auto di2 = static_cast<std::uint32_t>(static_cast<std::int64_t>(r.index_step[2]));
+  const auto di0 = static_cast<std::uint32_t>(r.index_step[0]);
+  const auto di1 = static_cast<std::uint32_t>(r.index_step[1]);
+  const auto di2 = static_cast<std::uint32_t>(r.index_step[2]);
   auto idx = static_cast<std::uint32_t>(r.index);
   const auto end = static_cast<std::uint32_t>(r.end_index);
   const double length = r.length;
@@ -54,8 +54,8 @@ void walk_scalar(std::span<const PreparedRay> rays, std::span<const std::uint32_
 
 static_assert(sizeof(PreparedRay) == 12 * sizeof(double), "PreparedRay is read as three quads of doubles");
 
-/// Four rays in the four double lanes: their walk state (t_max, index), their constants and which lanes
-/// still hold a ray that has not ended.
+/// Four rays in the four 64-bit lanes: their walk state (t_max, index), their constants and which lanes
+/// still hold a ray that has not ended. index, end and the index steps s* are int64 bits.
 struct Group {
   __m256d t0, t1, t2, index;
   __m256d d0, d1, d2, s0, s1, s2, end, length;
@@ -82,7 +82,7 @@ __attribute__((target("avx2"))) inline void load_group(const PreparedRay* rays, 
   for (std::size_t l = 0; l < 4; ++l) {
     const PreparedRay& r = rays[order[l < count ? l : 0]];
     row[l] = &r.t_max[0];
-    marks[static_cast<std::uint32_t>(r.index)] = value;
+    marks[r.index] = value;
   }
   __m256d q[4][3];
   for (int l = 0; l < 4; ++l) {
@@ -96,9 +96,9 @@ __attribute__((target("avx2"))) inline void load_group(const PreparedRay* rays, 
 }
 
 /// One step of the four rays of @p g (computeRayKeys' loop body): a lane whose ray ends dies (its new cell
-/// is not visited), the others mark their new cell; dead lanes write the scratch byte. Returns the live
-/// lanes' mask.
-__attribute__((target("avx2"))) inline int step_group(Group& g, __m256d scratch, std::uint8_t* marks,
+/// is not visited), the others mark their new cell (in the window by the precondition); dead lanes write the
+/// scratch byte. Returns the live lanes' mask.
+__attribute__((target("avx2"))) inline int step_group(Group& g, __m256i scratch, std::uint8_t* marks,
                                                       std::uint8_t value) {
   const __m256d c01 = _mm256_cmp_pd(g.t0, g.t1, _CMP_LT_OQ);
   const __m256d c02 = _mm256_cmp_pd(g.t0, g.t2, _CMP_LT_OQ);
@@ -110,20 +110,21 @@ __attribute__((target("avx2"))) inline int step_group(Group& g, __m256d scratch,
   g.t0 = _mm256_add_pd(g.t0, _mm256_and_pd(m0, g.d0));
   g.t1 = _mm256_add_pd(g.t1, _mm256_and_pd(m1, g.d1));
   g.t2 = _mm256_add_pd(g.t2, _mm256_andnot_pd(m01, g.d2));
-  const __m256d step = _mm256_or_pd(_mm256_or_pd(_mm256_and_pd(m0, g.s0), _mm256_and_pd(m1, g.s1)),
-                                    _mm256_andnot_pd(m01, g.s2));
-  g.index = _mm256_add_pd(g.index, step);
+  const __m256d step = _mm256_blendv_pd(_mm256_blendv_pd(g.s2, g.s1, m1), g.s0, m0);
+  const __m256i index = _mm256_add_epi64(_mm256_castpd_si256(g.index), _mm256_castpd_si256(step));
+  g.index = _mm256_castsi256_pd(index);
   const __m256d nearest = _mm256_min_pd(_mm256_min_pd(g.t0, g.t1), g.t2);
   const __m256d done =
-      _mm256_or_pd(_mm256_cmp_pd(g.index, g.end, _CMP_EQ_OQ), _mm256_cmp_pd(nearest, g.length, _CMP_GT_OQ));
+      _mm256_or_pd(_mm256_castsi256_pd(_mm256_cmpeq_epi64(index, _mm256_castpd_si256(g.end))),
+                   _mm256_cmp_pd(nearest, g.length, _CMP_GT_OQ));
   g.alive = _mm256_andnot_pd(done, g.alive);
-  // The clamp to [0, window size] only guards memory (the precondition keeps live lanes in the window).
-  const __m128i cells = _mm256_cvttpd_epi32(_mm256_min_pd(
-      _mm256_max_pd(_mm256_blendv_pd(scratch, g.index, g.alive), _mm256_setzero_pd()), scratch));
-  marks[static_cast<std::uint32_t>(_mm_cvtsi128_si32(cells))] = value;
-  marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 1))] = value;
-  marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 2))] = value;
-  marks[static_cast<std::uint32_t>(_mm_extract_epi32(cells, 3))] = value;
+  alignas(32) std::int64_t cell[4];
+  _mm256_store_si256(reinterpret_cast<__m256i*>(cell),
+                     _mm256_castpd_si256(_mm256_blendv_pd(_mm256_castsi256_pd(scratch), g.index, g.alive)));
+  marks[cell[0]] = value;
+  marks[cell[1]] = value;
+  marks[cell[2]] = value;
+  marks[cell[3]] = value;
   return _mm256_movemask_pd(g.alive);
 }
 
@@ -148,7 +149,7 @@ __attribute__((target("avx2"))) inline int take_group(std::span<const PreparedRa
 __attribute__((target("avx2"))) void walk_avx2(std::span<const PreparedRay> rays,
                                                std::span<const std::uint32_t> order, std::uint8_t* marks,
                                                std::uint32_t window_size, std::uint8_t value) {
-  const __m256d scratch = _mm256_set1_pd(static_cast<double>(window_size));
+  const __m256i scratch = _mm256_set1_epi64x(window_size);
   const std::size_t n = order.size();
   std::size_t next = 0;
   const auto take = [&](Group& g) { return take_group(rays, order, next, g, marks, value); };

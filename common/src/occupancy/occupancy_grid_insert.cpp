@@ -236,9 +236,9 @@ detail::OriginTerms OccupancyGrid::origin_terms(const Eigen::Vector3f& origin, s
     o.up[i] = (centre + half) - static_cast<double>(origin[i]);
     o.down[i] = (centre + -half) - static_cast<double>(origin[i]);
   }
-  o.stride[0] = 1.0;
-  o.stride[1] = static_cast<double>(dims_[0]);
-  o.stride[2] = static_cast<double>(dims_[0]) * static_cast<double>(dims_[1]);
+  o.stride[0] = 1;
+  o.stride[1] = dims_[0];
+  o.stride[2] = static_cast<std::int64_t>(dims_[0]) * dims_[1];
   o.resolution = lattice_.resolution();
   o.index = index(ol[0], ol[1], ol[2]);
   return o;

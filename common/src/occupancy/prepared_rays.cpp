@@ -31,7 +31,7 @@ void prepare_one(const OriginTerms& o, const float d[3], std::uint32_t end_index
       r.index_step[i] = -o.stride[i];
     } else {
       r.t_max[i] = r.t_delta[i] = std::numeric_limits<double>::max();
-      r.index_step[i] = 0.0;
+      r.index_step[i] = 0;
     }
   }
   r.index = o.index;
@@ -74,12 +74,12 @@ __attribute__((target("avx2"))) inline AxisTerms axis_terms(const OriginTerms& o
   const __m256d none = _mm256_set1_pd(std::numeric_limits<double>::max());
   const __m256d border = _mm256_blendv_pd(_mm256_set1_pd(o.down[i]), _mm256_set1_pd(o.up[i]), pos);
   const __m256d abs = _mm256_andnot_pd(_mm256_set1_pd(-0.0), di);
-  const __m256d stride = _mm256_set1_pd(o.stride[i]);
+  const __m256d stride = _mm256_castsi256_pd(_mm256_set1_epi64x(o.stride[i]));
+  const __m256d minus_stride = _mm256_castsi256_pd(_mm256_set1_epi64x(-o.stride[i]));
   AxisTerms t;
   t.t_max = _mm256_blendv_pd(none, _mm256_div_pd(border, di), moving);
   t.t_delta = _mm256_blendv_pd(none, _mm256_div_pd(_mm256_set1_pd(o.resolution), abs), moving);
-  t.step = _mm256_or_pd(_mm256_and_pd(pos, stride),
-                        _mm256_and_pd(neg, _mm256_xor_pd(stride, _mm256_set1_pd(-0.0))));
+  t.step = _mm256_or_pd(_mm256_and_pd(pos, stride), _mm256_and_pd(neg, minus_stride));  // int64 bits
   return t;
 }
 
@@ -93,14 +93,14 @@ __attribute__((target("avx2"))) inline void prepare_four(const OriginTerms& o, c
   const AxisTerms a0 = axis_terms(o, 0, _mm_div_ps(x, length));
   const AxisTerms a1 = axis_terms(o, 1, _mm_div_ps(y, length));
   const AxisTerms a2 = axis_terms(o, 2, _mm_div_ps(z, length));
-  const __m256d end_index = _mm256_cvtepi32_pd(_mm_loadu_si128(reinterpret_cast<const __m128i*>(end)));
-  // uint32 indices above 2^31 read as negative int32: add 2^32 back.
-  const __m256d wrapped = _mm256_cmp_pd(end_index, _mm256_setzero_pd(), _CMP_LT_OQ);
-  const __m256d end_u = _mm256_add_pd(end_index, _mm256_and_pd(wrapped, _mm256_set1_pd(4294967296.0)));
+  const __m256d end_index =
+      _mm256_castsi256_pd(_mm256_cvtepu32_epi64(_mm_loadu_si128(reinterpret_cast<const __m128i*>(end))));
+  const __m256d origin_index = _mm256_castsi256_pd(_mm256_set1_epi64x(o.index));
+  // The int64 fields travel as their bits.
   double* const row[4] = {&out[0]->t_max[0], &out[1]->t_max[0], &out[2]->t_max[0], &out[3]->t_max[0]};
   store_transposed(a0.t_max, a1.t_max, a2.t_max, a0.t_delta, row, 0);
   store_transposed(a1.t_delta, a2.t_delta, a0.step, a1.step, row, 4);
-  store_transposed(a2.step, _mm256_set1_pd(o.index), end_u, _mm256_cvtps_pd(length), row, 8);
+  store_transposed(a2.step, origin_index, end_index, _mm256_cvtps_pd(length), row, 8);
 }
 
 __attribute__((target("avx2"))) void prepare_avx2(const OriginTerms& o, const StagedRays& rays,

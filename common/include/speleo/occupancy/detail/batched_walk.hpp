@@ -26,19 +26,19 @@ namespace speleo::occupancy::detail {
 struct PreparedRay {
   double t_max[3];
   double t_delta[3];
-  double index_step[3];  ///< signed change of the linear index per step on each axis (exact in double)
-  double index;          ///< linear index of the origin's voxel
-  double end_index;      ///< linear index of the end's voxel
-  double length;         ///< OctoMap's float length, widened
+  std::int64_t index_step[3];  ///< signed change of the linear index per step on each axis
+  std::int64_t index;          ///< linear index of the origin's voxel
+  std::int64_t end_index;      ///< linear index of the end's voxel
+  double length;               ///< OctoMap's float length, widened
 };
 
 /// @brief detail::setup_ray's terms that depend on the origin only, shared by a batch's rays.
 struct OriginTerms {
-  double up[3];      ///< (voxel centre + (float)(resolution / 2)) - origin, per axis
-  double down[3];    ///< (voxel centre + -(float)(resolution / 2)) - origin, per axis
-  double stride[3];  ///< change of the linear index per voxel on each axis
+  double up[3];            ///< (voxel centre + (float)(resolution / 2)) - origin, per axis
+  double down[3];          ///< (voxel centre + -(float)(resolution / 2)) - origin, per axis
+  std::int64_t stride[3];  ///< change of the linear index per voxel on each axis
   double resolution;
-  double index;  ///< linear index of the origin's voxel
+  std::int64_t index;  ///< linear index of the origin's voxel
 };
 
 /// @brief Rays from one origin staged for prepare_rays, structure of arrays.
