@@ -257,75 +257,113 @@ void OccupancyGrid::walk_staged(const detail::OriginTerms& origin) {
   staged_ = 0;
 }
 
+void OccupancyGrid::stage_point(const Eigen::Vector3f& p, InsideBatch& batch, InsertStats& stats) {
+  const Eigen::Vector3f& origin = batch.origin;
+  std::int32_t k[3];
+  if (!finite(p) || !keys_in_range(p, k)) {
+    ++stats.rays_rejected;
+    return;
+  }
+  ++stats.rays;
+  Eigen::Vector3f end = p;
+  bool hit = true;
+  float d[3] = {p.x() - origin.x(), p.y() - origin.y(), p.z() - origin.z()};
+  if (batch.max_range >= 0.0) {
+    // octomap::Vector3::norm: the float sum of squares, then sqrt in double.
+    const double range = std::sqrt(static_cast<double>(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+    if (range > batch.max_range) {
+      // octomap: direction = (p - origin).normalized(); new_end = origin + direction * (float) maxrange.
+      const float r = static_cast<float>(range), m = static_cast<float>(batch.max_range);
+      end = Eigen::Vector3f(origin.x() + (d[0] / r) * m, origin.y() + (d[1] / r) * m,
+                            origin.z() + (d[2] / r) * m);
+      ++stats.rays_truncated;
+      if (!keys_in_range(end, k)) return;
+      hit = false;
+      for (int i = 0; i < 3; ++i) d[i] = end[i] - origin[i];
+    }
+  }
+  std::uint32_t e[3];
+  bool fast = true;
+  for (int i = 0; i < 3; ++i) {
+    // Keys are within +-2^30 and so is the offset: unsigned differences are exact modulo 2^32.
+    e[i] = static_cast<std::uint32_t>(k[i]) - static_cast<std::uint32_t>(offset_[i]);
+    fast = fast && dims_[i] >= 3 && e[i] - 1u < dims_[i] - 2u;  // 1 <= e <= dims - 2: its 3x3x3 inside
+  }
+  if (!fast) {
+    if (hit && e[0] < dims_[0] && e[1] < dims_[1] && e[2] < dims_[2]) {
+      batch_hits_.push_back(index(e[0], e[1], e[2]));
+      extend_box(e[0], e[1], e[2]);
+    }
+    trace_clipped(origin, end);
+    return;
+  }
+  for (int i = 0; i < 3; ++i) {
+    batch.lo[i] = std::min(batch.lo[i], e[i]);
+    batch.hi[i] = std::max(batch.hi[i], e[i]);
+  }
+  const std::uint32_t end_index = index(e[0], e[1], e[2]);
+  if (hit) batch_hits_.push_back(end_index);
+  const auto distance = [](std::uint32_t a, std::uint32_t b) { return a > b ? a - b : b - a; };
+  const std::uint32_t* ol = batch.origin_cell;
+  const std::uint32_t steps = distance(e[0], ol[0]) + distance(e[1], ol[1]) + distance(e[2], ol[2]);
+  if (steps == 0) return;  // one voxel: nothing traversed
+  for (int i = 0; i < 3; ++i) stage_d_[i * kStage + staged_] = d[i];
+  stage_end_[staged_] = end_index;
+  stage_steps_[staged_] = steps;
+  if (++staged_ == kStage) walk_staged(batch.terms);  // keep the batch's rays in cache
+}
+
+std::size_t OccupancyGrid::stage_simple(const Eigen::Vector3f* points, std::size_t count, InsideBatch& batch,
+                                        InsertStats& stats) {
+  const std::size_t room = std::min(count, kStage - staged_);
+  const std::size_t hits = batch_hits_.size();
+  batch_hits_.resize(hits + room);
+  detail::StageTarget target = {
+      {stage_d_.data() + staged_, stage_d_.data() + kStage + staged_, stage_d_.data() + 2 * kStage + staged_},
+      stage_end_.data() + staged_,
+      stage_steps_.data() + staged_,
+      batch_hits_.data() + hits,
+      {batch.lo[0], batch.lo[1], batch.lo[2]},
+      {batch.hi[0], batch.hi[1], batch.hi[2]}};
+  const std::size_t n = detail::stage_simple_points(batch.geometry, points->data(), room, target, kernel_);
+  batch_hits_.resize(hits + n);
+  for (int i = 0; i < 3; ++i) batch.lo[i] = target.lo[i], batch.hi[i] = target.hi[i];
+  stats.rays += n;
+  staged_ += n;
+  if (staged_ == kStage) walk_staged(batch.terms);
+  return n;
+}
+
 void OccupancyGrid::insert_from_inside(const Eigen::Vector3f& origin, std::span<const Eigen::Vector3f> points,
                                        const InsertOptions& options, InsertStats& stats) {
-  const std::uint32_t off[3] = {static_cast<std::uint32_t>(offset_[0]),
-                                static_cast<std::uint32_t>(offset_[1]),
-                                static_cast<std::uint32_t>(offset_[2])};
-  std::uint32_t ol[3];
-  const detail::OriginTerms terms = origin_terms(origin, ol);
-  const bool limited = options.max_range >= 0.0;
-  const float max_range_f = static_cast<float>(options.max_range);
-  std::uint32_t lo[3] = {dims_[0], dims_[1], dims_[2]}, hi[3] = {0, 0, 0};
-  const auto distance = [](std::uint32_t a, std::uint32_t b) { return a > b ? a - b : b - a; };
-
-  for (const Eigen::Vector3f& p : points) {
-    std::int32_t k[3];
-    if (!finite(p) || !keys_in_range(p, k)) {
-      ++stats.rays_rejected;
-      continue;
-    }
-    ++stats.rays;
-    Eigen::Vector3f end = p;
-    bool hit = true;
-    float d[3] = {p.x() - origin.x(), p.y() - origin.y(), p.z() - origin.z()};
-    if (limited) {
-      // octomap::Vector3::norm: the float sum of squares, then sqrt in double.
-      const double range = std::sqrt(static_cast<double>(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
-      if (range > options.max_range) {
-        // octomap: direction = (p - origin).normalized(); new_end = origin + direction * (float) maxrange.
-        const float r = static_cast<float>(range);
-        end = Eigen::Vector3f(origin.x() + (d[0] / r) * max_range_f, origin.y() + (d[1] / r) * max_range_f,
-                              origin.z() + (d[2] / r) * max_range_f);
-        ++stats.rays_truncated;
-        if (!keys_in_range(end, k)) continue;
-        hit = false;
-        for (int i = 0; i < 3; ++i) d[i] = end[i] - origin[i];
-      }
-    }
-    std::uint32_t e[3];
-    bool fast = true;
-    for (int i = 0; i < 3; ++i) {
-      // Keys are within +-2^30 and so is the offset: unsigned differences are exact modulo 2^32.
-      e[i] = static_cast<std::uint32_t>(k[i]) - off[i];
-      fast = fast && dims_[i] >= 3 && e[i] - 1u < dims_[i] - 2u;  // 1 <= e <= dims - 2: its 3x3x3 inside
-    }
-    if (!fast) {
-      if (hit && e[0] < dims_[0] && e[1] < dims_[1] && e[2] < dims_[2]) {
-        batch_hits_.push_back(index(e[0], e[1], e[2]));
-        extend_box(e[0], e[1], e[2]);
-      }
-      trace_clipped(origin, end);
-      continue;
-    }
-    for (int i = 0; i < 3; ++i) {
-      lo[i] = std::min(lo[i], e[i]);
-      hi[i] = std::max(hi[i], e[i]);
-    }
-    const std::uint32_t end_index = index(e[0], e[1], e[2]);
-    if (hit) batch_hits_.push_back(end_index);
-    const std::uint32_t steps = distance(e[0], ol[0]) + distance(e[1], ol[1]) + distance(e[2], ol[2]);
-    if (steps == 0) continue;  // one voxel: nothing traversed
-    for (int i = 0; i < 3; ++i) stage_d_[i * kStage + staged_] = d[i];
-    stage_end_[staged_] = end_index;
-    stage_steps_[staged_] = steps;
-    if (++staged_ == kStage) walk_staged(terms);  // keep the batch's rays in cache
+  InsideBatch batch;
+  batch.origin = origin;
+  batch.max_range = options.max_range;
+  batch.terms = origin_terms(origin, batch.origin_cell);
+  batch.lo = dims_;
+  detail::StageGeometry& g = batch.geometry;
+  bool simple = options.max_range < 0.0;
+  for (int i = 0; i < 3; ++i) {
+    g.anchor[i] = lattice_.anchor()[i];
+    g.offset[i] = static_cast<std::uint32_t>(offset_[i]);
+    g.dims[i] = dims_[i];
+    g.origin_cell[i] = batch.origin_cell[i];
+    g.origin[i] = origin[i];
+    simple = simple && dims_[i] >= 3;
   }
-  walk_staged(terms);
-  if (lo[0] <= hi[0]) {
+  g.inverse_resolution = lattice_.inverse_resolution();
+  // Runs of simple points four at a time (stage_simple); the four that end a run one by one (stage_point).
+  for (std::size_t i = 0; i < points.size();) {
+    if (simple) i += stage_simple(points.data() + i, points.size() - i, batch, stats);
+    for (const std::size_t stop = std::min(points.size(), i + 4); i < stop; ++i)
+      stage_point(points[i], batch, stats);
+  }
+  walk_staged(batch.terms);
+  if (batch.lo[0] <= batch.hi[0]) {
+    const std::uint32_t* ol = batch.origin_cell;
     extend_box(ol[0], ol[1], ol[2]);
-    extend_box(lo[0] - 1, lo[1] - 1, lo[2] - 1);
-    extend_box(hi[0] + 1, hi[1] + 1, hi[2] + 1);
+    extend_box(batch.lo[0] - 1, batch.lo[1] - 1, batch.lo[2] - 1);
+    extend_box(batch.hi[0] + 1, batch.hi[1] + 1, batch.hi[2] + 1);
   }
 }
 

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "speleo/occupancy/detail/batched_walk.hpp"
+#include "speleo/occupancy/ray_traversal.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <immintrin.h>
@@ -115,9 +116,92 @@ __attribute__((target("avx2"))) void prepare_avx2(const OriginTerms& o, const St
   prepare_scalar(o, tail, out + n);
 }
 
+/// Four points' axis @p i: key, cell, whether all is in range and the cell inside (1 <= cell <= dims - 2),
+/// and the distance to the origin's cell.
+struct AxisCells {
+  __m128i cell, distance;
+  __m256d ok;
+};
+
+__attribute__((target("avx2"))) inline AxisCells axis_cells(const StageGeometry& g, int i, __m128 p) {
+  const __m256d v = _mm256_mul_pd(_mm256_set1_pd(g.inverse_resolution),
+                                  _mm256_sub_pd(_mm256_cvtps_pd(p), _mm256_set1_pd(g.anchor[i])));
+  const __m256d key = _mm256_round_pd(v, _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC);
+  const __m256d abs = _mm256_andnot_pd(_mm256_set1_pd(-0.0), v);
+  const __m256d limit = _mm256_set1_pd(kMaxLatticeKey);
+  AxisCells c;
+  c.ok =
+      _mm256_and_pd(_mm256_cmp_pd(abs, _mm256_set1_pd(2147483648.0), _CMP_LT_OQ),
+                    _mm256_and_pd(_mm256_cmp_pd(key, limit, _CMP_LE_OQ),
+                                  _mm256_cmp_pd(key, _mm256_sub_pd(_mm256_setzero_pd(), limit), _CMP_GE_OQ)));
+  c.cell = _mm_sub_epi32(_mm256_cvttpd_epi32(key), _mm_set1_epi32(static_cast<int>(g.offset[i])));
+  // 1 <= cell <= dims - 2 as signed int32 (dims < 2^31; cells beyond read as negative).
+  const __m128i below = _mm_sub_epi32(c.cell, _mm_set1_epi32(1));
+  const __m128i inside =
+      _mm_and_si128(_mm_cmpgt_epi32(below, _mm_set1_epi32(-1)),
+                    _mm_cmpgt_epi32(_mm_set1_epi32(static_cast<int>(g.dims[i] - 2)), below));
+  c.ok = _mm256_and_pd(c.ok, _mm256_castsi256_pd(_mm256_cvtepi32_epi64(inside)));
+  c.distance = _mm_abs_epi32(_mm_sub_epi32(c.cell, _mm_set1_epi32(static_cast<int>(g.origin_cell[i]))));
+  return c;
+}
+
+/// Four points at @p p (x, y, z each); false, writing nothing, unless all four are simple.
+__attribute__((target("avx2"))) inline bool stage_four(const StageGeometry& g, const float* p, StageTarget& t,
+                                                       std::size_t at, __m128i lo[3], __m128i hi[3]) {
+  const __m128 axis[3] = {_mm_setr_ps(p[0], p[3], p[6], p[9]), _mm_setr_ps(p[1], p[4], p[7], p[10]),
+                          _mm_setr_ps(p[2], p[5], p[8], p[11])};
+  const AxisCells c[3] = {axis_cells(g, 0, axis[0]), axis_cells(g, 1, axis[1]), axis_cells(g, 2, axis[2])};
+  const __m128i steps = _mm_add_epi32(_mm_add_epi32(c[0].distance, c[1].distance), c[2].distance);
+  const int ok = _mm256_movemask_pd(_mm256_and_pd(_mm256_and_pd(c[0].ok, c[1].ok), c[2].ok));
+  if (ok != 0xf || _mm_movemask_epi8(_mm_cmpeq_epi32(steps, _mm_setzero_si128())) != 0) return false;
+  const __m128i end = _mm_add_epi32(
+      c[0].cell,
+      _mm_mullo_epi32(
+          _mm_set1_epi32(static_cast<int>(g.dims[0])),
+          _mm_add_epi32(c[1].cell, _mm_mullo_epi32(_mm_set1_epi32(static_cast<int>(g.dims[1])), c[2].cell))));
+  for (int i = 0; i < 3; ++i) {
+    _mm_storeu_ps(t.d[i] + at, _mm_sub_ps(axis[i], _mm_set1_ps(g.origin[i])));
+    lo[i] = _mm_min_epu32(lo[i], c[i].cell);
+    hi[i] = _mm_max_epu32(hi[i], c[i].cell);
+  }
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(t.end_index + at), end);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(t.hits + at), end);
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(t.steps + at), steps);
+  return true;
+}
+
+__attribute__((target("avx2"))) std::size_t stage_avx2(const StageGeometry& g, const float* points,
+                                                       std::size_t count, StageTarget& t) {
+  __m128i lo[3], hi[3];
+  for (int i = 0; i < 3; ++i) {
+    lo[i] = _mm_set1_epi32(static_cast<int>(t.lo[i]));
+    hi[i] = _mm_set1_epi32(static_cast<int>(t.hi[i]));
+  }
+  std::size_t n = 0;
+  while (n + 4 <= count && stage_four(g, points + 3 * n, t, n, lo, hi)) n += 4;
+  for (int i = 0; i < 3; ++i) {
+    alignas(16) std::uint32_t l[4], h[4];
+    _mm_store_si128(reinterpret_cast<__m128i*>(l), lo[i]);
+    _mm_store_si128(reinterpret_cast<__m128i*>(h), hi[i]);
+    t.lo[i] = std::min(std::min(l[0], l[1]), std::min(l[2], l[3]));
+    t.hi[i] = std::max(std::max(h[0], h[1]), std::max(h[2], h[3]));
+  }
+  return n;
+}
+
 #endif
 
 }  // namespace
+
+std::size_t stage_simple_points(const StageGeometry& geometry, const float* points, std::size_t count,
+                                StageTarget& target, WalkKernel kernel) {
+#if SPELEO_PREPARE_HAS_AVX2_KERNEL
+  if (resolve_kernel(kernel) == WalkKernel::avx2) return stage_avx2(geometry, points, count, target);
+#else
+  (void)geometry, (void)points, (void)count, (void)target, (void)kernel;
+#endif
+  return 0;
+}
 
 void prepare_rays(const OriginTerms& origin, const StagedRays& rays, PreparedRay* out, WalkKernel kernel) {
   switch (resolve_kernel(kernel)) {

@@ -190,6 +190,20 @@ class OccupancyGrid {
   /// A batch from an origin outside the window: every ray traced with clipping. Records the hits.
   void insert_from_outside(const Eigen::Vector3f& origin, std::span<const Eigen::Vector3f> points,
                            const InsertOptions& options, InsertStats& stats);
+  /// A batch from an origin in the window, as insert_from_inside goes through it.
+  struct InsideBatch {
+    Eigen::Vector3f origin;
+    double max_range = -1.0;
+    std::uint32_t origin_cell[3];
+    detail::OriginTerms terms;
+    detail::StageGeometry geometry;
+    std::array<std::uint32_t, 3> lo{}, hi{};  // box of the staged rays' end cells; lo > hi: none
+  };
+  /// One point of such a batch: staged for the batched walk, or traced with clipping. Records its hit.
+  void stage_point(const Eigen::Vector3f& p, InsideBatch& batch, InsertStats& stats);
+  /// The leading simple points (detail::stage_simple_points), as far as the stage has room; returns how many.
+  std::size_t stage_simple(const Eigen::Vector3f* points, std::size_t count, InsideBatch& batch,
+                           InsertStats& stats);
   /// Lattice keys of @p p; false when one lies beyond +-kMaxLatticeKey.
   bool keys_in_range(const Eigen::Vector3f& p, std::int32_t key[3]) const;
   /// Marks the voxels the ray traverses (not its end) inside the window.

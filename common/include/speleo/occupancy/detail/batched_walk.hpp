@@ -48,6 +48,26 @@ struct StagedRays {
   std::size_t count;
 };
 
+/// @brief What stage_simple_points needs of the grid and the batch's origin (in the window).
+struct StageGeometry {
+  double anchor[3];  ///< the lattice's anchor
+  double inverse_resolution;
+  std::uint32_t offset[3];       ///< the window's offset (lattice key of cell 0), as uint32
+  std::uint32_t dims[3];         ///< the window's size; each >= 3
+  std::uint32_t origin_cell[3];  ///< the origin's cell
+  float origin[3];
+};
+
+/// @brief Where stage_simple_points writes: staged rays (StagedRays' arrays, and the Manhattan key distance
+/// of each), the end voxels as hits, and the box of the ends' cells (widened).
+struct StageTarget {
+  float* d[3];
+  std::uint32_t* end_index;
+  std::uint32_t* steps;
+  std::uint32_t* hits;
+  std::uint32_t lo[3], hi[3];
+};
+
 enum class WalkKernel : std::uint8_t {
   automatic,  ///< avx2 when this CPU has it, else scalar
   scalar,     ///< one ray at a time, any CPU
@@ -63,6 +83,14 @@ enum class WalkKernel : std::uint8_t {
 /// another voxel than the origin's.
 void prepare_rays(const OriginTerms& origin, const StagedRays& rays, PreparedRay* out,
                   WalkKernel kernel = WalkKernel::automatic);
+
+/// insert_points' per-point work without max_range, four points at a time, for the leading points of
+/// @p points (count of them) that are simple: finite, keys within +-kMaxLatticeKey, end cell with its 3x3x3
+/// in the window and in another voxel than the origin's. Stops at the first four that are not all simple
+/// (or fewer than four left); returns how many it staged (a multiple of 4; 0 without AVX2).
+[[nodiscard]] std::size_t stage_simple_points(const StageGeometry& geometry, const float* points,
+                                              std::size_t count, StageTarget& target,
+                                              WalkKernel kernel = WalkKernel::automatic);
 
 /// Sets marks[i] = @p value for every voxel i the rays visit (the origin's voxel first, the end's voxel
 /// never), walking rays[order[0]], rays[order[1]], ... (the marks do not depend on the order; the AVX2
