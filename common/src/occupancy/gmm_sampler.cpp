@@ -6,6 +6,8 @@
 
 #include <Eigen/Cholesky>
 
+#include "speleo/occupancy/detail/mt64_stream.hpp"
+
 namespace speleo::occupancy {
 namespace {
 
@@ -42,11 +44,13 @@ const Ziggurat& ziggurat() {
 }
 
 /// Uniform in (0, 1), never 0 (its log is taken).
-double open_uniform(std::mt19937_64& rng) {
+template <class Engine>
+double open_uniform(Engine& rng) {
   return (static_cast<double>(rng() >> 11) + 0.5) * 0x1.0p-53;
 }
 
-double normal_slow(std::mt19937_64& rng, const Ziggurat& z, std::int32_t hz, unsigned iz) {
+template <class Engine>
+[[gnu::noinline]] double normal_slow(Engine& rng, const Ziggurat& z, std::int32_t hz, unsigned iz) {
   while (true) {
     const double x = hz * z.w[iz];
     if (iz == 0) {  // the tail beyond kR
@@ -65,16 +69,22 @@ double normal_slow(std::mt19937_64& rng, const Ziggurat& z, std::int32_t hz, uns
   }
 }
 
-}  // namespace
-
-double standard_normal(std::mt19937_64& rng) {
-  const Ziggurat& z = ziggurat();
+/// One standard normal from @p rng (std::mt19937_64 or a detail::Mt64Stream of one: the same numbers); the
+/// fast path inlined into its callers, the rare rest out of line.
+template <class Engine>
+[[gnu::always_inline]] inline double normal(Engine& rng, const Ziggurat& z) {
   // Layer from the low 7 bits, signed abscissa from the high 32: independent bits of one draw.
   const std::uint64_t u = rng();
   const auto iz = static_cast<unsigned>(u & 127u);
   const auto hz = static_cast<std::int32_t>(static_cast<std::uint32_t>(u >> 32));
   if (static_cast<std::uint32_t>(std::abs(static_cast<std::int64_t>(hz))) < z.k[iz]) return hz * z.w[iz];
   return normal_slow(rng, z, hz, iz);
+}
+
+}  // namespace
+
+double standard_normal(std::mt19937_64& rng) {
+  return normal(rng, ziggurat());
 }
 
 GmmSampler::GmmSampler(const gmm::GaussianMixture& mixture) {
@@ -118,21 +128,28 @@ GmmSampler::GmmSampler(const gmm::GaussianMixture& mixture) {
   // What is left holds p = 1 up to rounding: always kept.
 }
 
-Eigen::Vector3f GmmSampler::draw(std::mt19937_64& rng) const {
+template <class Engine>
+Eigen::Vector3f GmmSampler::draw_from(Engine& rng) const {
   const std::uint64_t u = rng();
   auto bin = static_cast<std::uint32_t>(((u >> 32) * components_.size()) >> 32);
   if ((u & 0xffffffffu) >= threshold_[bin]) bin = alias_[bin];
   const Component& c = components_[bin];
-  const double z0 = standard_normal(rng), z1 = standard_normal(rng), z2 = standard_normal(rng);
+  const Ziggurat& z = ziggurat();
+  const double z0 = normal(rng, z), z1 = normal(rng, z), z2 = normal(rng, z);
   const Eigen::Matrix3d& l = c.factor;  // lower triangular: x = mu + L z
   return Eigen::Vector3d(c.mean.x() + l(0, 0) * z0, c.mean.y() + (l(1, 0) * z0 + l(1, 1) * z1),
                          c.mean.z() + (l(2, 0) * z0 + l(2, 1) * z1 + l(2, 2) * z2))
       .cast<float>();
 }
 
+Eigen::Vector3f GmmSampler::draw(std::mt19937_64& rng) const {
+  return draw_from(rng);
+}
+
 void GmmSampler::sample(std::size_t count, std::mt19937_64& rng, std::vector<Eigen::Vector3f>& out) const {
   out.reserve(out.size() + count);
-  for (std::size_t i = 0; i < count; ++i) out.push_back(draw(rng));
+  detail::Mt64Stream stream(rng);  // rng's numbers, drawn faster; rng is advanced past them at the end
+  for (std::size_t i = 0; i < count; ++i) out.push_back(draw_from(stream));
 }
 
 std::vector<Eigen::Vector3f> GmmSampler::sample(std::size_t count, std::mt19937_64& rng) const {

@@ -2,6 +2,8 @@
 // and a mixture's weights, mean and covariance.
 #include "speleo/occupancy/gmm_sampler.hpp"
 
+#include "speleo/occupancy/detail/mt64_stream.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <random>
@@ -104,6 +106,39 @@ TEST(GmmSampler, MixtureWeightsMeanAndCovarianceMatchTheClosedForm) {
       }
     }
   }
+}
+
+TEST(Mt64Stream, ServesTheEnginesNumbersAndAdvancesItByThem) {
+  for (const std::size_t count : {0u, 1u, 311u, 312u, 313u, 623u, 624u, 625u, 1000u, 5000u}) {
+    std::mt19937_64 engine(77), reference(77);
+    for (int i = 0; i < 100; ++i) (void)engine(), (void)reference();  // mid-block
+    {
+      detail::Mt64Stream stream(engine);
+      for (std::size_t i = 0; i < count; ++i) ASSERT_EQ(stream(), reference()) << count << " numbers, #" << i;
+      EXPECT_EQ(stream.served(), count);
+    }
+    for (int i = 0; i < 1000; ++i)
+      ASSERT_EQ(engine(), reference()) << "after " << count << " numbers, #" << i;
+  }
+}
+
+TEST(Mt64Stream, UntemperInvertsTheTempering) {
+  std::mt19937_64 rng(3);
+  for (int i = 0; i < 10000; ++i) {
+    const std::uint64_t x = rng();
+    EXPECT_EQ(detail::Mt64Stream::untemper(detail::Mt64Stream::temper(x)), x);
+  }
+}
+
+TEST(GmmSampler, SampleDrawsWhatDrawWouldAndLeavesTheEngineAlike) {
+  const GmmSampler sampler(three_blobs());
+  std::mt19937_64 a(9), b(9);
+  const std::vector<Eigen::Vector3f> points = sampler.sample(20000, a);
+  for (const Eigen::Vector3f& p : points) {
+    const Eigen::Vector3f q = sampler.draw(b);
+    ASSERT_TRUE(p.x() == q.x() && p.y() == q.y() && p.z() == q.z());
+  }
+  EXPECT_EQ(a(), b());
 }
 
 TEST(GmmSampler, RejectsMixturesItCannotSample) {

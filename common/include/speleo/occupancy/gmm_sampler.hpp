@@ -29,11 +29,15 @@ class GmmSampler {
   explicit GmmSampler(const gmm::GaussianMixture& mixture);
 
   [[nodiscard]] Eigen::Vector3f draw(std::mt19937_64& rng) const;
-  /// @p count draws appended to @p out.
+  /// @p count draws appended to @p out: the same points, and @p rng left in the same state, as @p count
+  /// calls of draw (the numbers come through a detail::Mt64Stream).
   void sample(std::size_t count, std::mt19937_64& rng, std::vector<Eigen::Vector3f>& out) const;
   [[nodiscard]] std::vector<Eigen::Vector3f> sample(std::size_t count, std::mt19937_64& rng) const;
 
  private:
+  template <class Engine>
+  [[nodiscard]] Eigen::Vector3f draw_from(Engine& rng) const;
+
   struct Component {
     Eigen::Vector3d mean;
     Eigen::Matrix3d factor;  // lower Cholesky factor
