@@ -3,8 +3,9 @@
 // A batch marks cells in batch_mark_ (kFree for traversed cells, then kHit for end cells, so a hit wins)
 // and in the box [box_lo_, box_hi_] that holds them; commit_batch scans the box and applies one update per
 // marked cell. Rays from an origin inside the window whose end lies in the window (with a cell to spare)
-// are set up here in one pass and walked by detail::walk_rays, several at a time; other rays are traced
-// one by one with clipping to the window.
+// are staged (four points at a time by detail::stage_simple_points while they are all simple, else one by
+// one), set up by detail::prepare_rays and walked by detail::walk_rays in order of length, kStage at a time;
+// other rays are traced one by one with clipping to the window.
 #include <algorithm>
 #include <bit>
 #include <cmath>

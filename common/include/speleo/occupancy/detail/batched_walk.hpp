@@ -8,7 +8,9 @@
 /// origin's and the end's linear index and the float length. The walk repeats OctoMap's operations per ray
 /// (the same double comparisons with the same tie-breaking, t_max += t_delta, both stopping rules), so the
 /// voxels it visits are computeRayKeys' voxels whatever the kernel (scalar, or AVX2 lanes: IEEE-identical
-/// operations).
+/// operations; indices as exact int64). The AVX2 walk steps a group of four rays until all four have ended
+/// (ended lanes write a scratch byte), two groups interleaved, so rays are handed to it in order of their
+/// step count (order_by_steps) to keep the lanes busy.
 ///
 /// Precondition of every prepared ray: the origin's voxel and every voxel of the end voxel's 3x3x3
 /// neighbourhood lie in the window. Each key moves monotonically from the origin's key towards the end's
