@@ -14,7 +14,17 @@ using namespace eprosima::fastdds::dds;
 Participant::Participant(const ParticipantOptions& options, const std::filesystem::path& profiles_file)
     : options_(options) {
   load_profiles(profiles_file);
-  const DomainParticipantQos qos = make_participant_qos(options_);
+  const std::optional<LinkBudget>& budget = options_.link_budget;
+  ParticipantOptions built = options_;
+  if (budget && budget->pacing && budget->pacing->shape_datagrams &&
+      options_.transport.kind == TransportKind::kUdp) {
+    budget->validate();
+    shaper_ = std::make_shared<LinkShaper>(pacer_options(*budget));
+    built.wrap_udp_transport = [shaper = shaper_, inner = options_.wrap_udp_transport](auto udp) {
+      return LinkShaper::wrap(shaper, inner ? inner(std::move(udp)) : std::move(udp));
+    };
+  }
+  const DomainParticipantQos qos = make_participant_qos(built);
   participant_ = DomainParticipantFactory::get_instance()->create_participant(options_.domain_id, qos);
   if (participant_ == nullptr) {
     throw std::runtime_error("dds: could not create a participant in domain " +
@@ -24,6 +34,7 @@ Participant::Participant(const ParticipantOptions& options, const std::filesyste
 }
 
 Participant::~Participant() {
+  if (shaper_) shaper_->stop();  // what is still queued is dropped; later datagrams pass straight through
   participant_->delete_contained_entities();
   DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }

@@ -49,6 +49,8 @@ void add_udp_transport(const ParticipantOptions& options, DomainParticipantQos& 
   udp->maxInitialPeersRange = t.max_initial_peers_range;
   if (options.link_budget && options.link_budget->mtu_bytes > 0)
     udp->maxMessageSize = options.link_budget->mtu_bytes - kUdpIpHeaderBytes;
+  if (options.link_budget && options.link_budget->pacing && options.link_budget->pacing->shape_datagrams)
+    udp->maxMessageSize = options.link_budget->pacing->datagram_mtu_bytes - kUdpIpHeaderBytes;
   if (options.wrap_udp_transport) {
     qos.transport().user_transports.push_back(options.wrap_udp_transport(udp));
   } else {
@@ -162,6 +164,8 @@ void LinkBudget::validate() const {
       refuse("link_budget.pacing.jitter_margin_ms", "must be in 0..window_ms");
     if (!(pacing->controller_factor >= 1.0 && pacing->controller_factor <= 4.0))
       refuse("link_budget.pacing.controller_factor", "must be in [1, 4]");
+    if (pacing->shape_datagrams && (pacing->datagram_mtu_bytes < 576 || pacing->datagram_mtu_bytes > 9000))
+      refuse("link_budget.pacing.datagram_mtu_bytes", "must be in 576..9000");
     const double window_bytes = bytes_per_second() * static_cast<double>(pacing->window_ms) / 1000.0;
     if (pacing->controller_factor * window_bytes > static_cast<double>(INT32_MAX))
       refuse("link_budget.pacing.window_ms", "the controller's bound must fit a signed 32-bit integer");

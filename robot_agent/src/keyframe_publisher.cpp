@@ -39,6 +39,11 @@ KeyframePublisher::KeyframePublisher(qos::Participant& participant, const Keyfra
   }
   if (options_.pacing) {
     pacer_ = std::make_unique<qos::LinkPacer>(*options_.pacing);  // throws on bad options
+    shaper_ = participant_.shaper();
+    if (shaper_ != nullptr) {
+      const auto& id = writer_->guid().entityId.value;
+      shaper_->shape_writer({id[0], id[1], id[2], id[3]});
+    }
     sender_ = std::thread([this] { send_loop(); });
   }
 }
@@ -81,13 +86,38 @@ void KeyframePublisher::send_loop() {
     queue_.pop_front();
     sending_ = true;
     lock.unlock();
-    // The slot is on the pacer's clock; the wait is bounded by the queue ahead, not by luck.
-    (void)pacer_->wait_for_slot(options_.wire_cost.of(speleo::Keyframe::getCdrSerializedSize(msg) + 4));
-    (void)write_now(msg);  // counted either way
+    if (shaper_ != nullptr) {
+      write_shaped(msg);
+    } else {
+      // The slot is on the pacer's clock; the wait is bounded by the queue ahead, not by luck.
+      (void)pacer_->wait_for_slot(options_.wire_cost.of(speleo::Keyframe::getCdrSerializedSize(msg) + 4));
+      (void)write_now(msg);  // counted either way
+    }
     lock.lock();
     sending_ = false;
     queue_cv_.notify_all();
   }
+}
+
+void KeyframePublisher::write_shaped(const speleo::Keyframe& msg) {
+  // Datagrams queued keep the link busy while the next sample is fragmented and handed down, and let the
+  // shaper catch up on its grid when its thread woke late (an empty queue restarts the grid: time lost).
+  const std::uint64_t keep = 8ull * participant_.options().link_budget->pacing->datagram_mtu_bytes;
+  for (;;) {
+    if (shaper_->wait_backlog_at_most(keep,
+                                      std::chrono::steady_clock::now() + std::chrono::milliseconds(100)))
+      break;
+    const std::lock_guard lock(queue_mutex_);
+    if (stop_) return;
+  }
+  const std::uint64_t offered = shaper_->stats().offered_bytes;
+  const std::uint64_t payload = speleo::Keyframe::getCdrSerializedSize(msg) + 4;
+  (void)write_now(msg);  // counted either way
+  // The sample reaches the shaper through the flow controller's thread: wait until it did (its datagrams
+  // carry more IP bytes than its payload), so this thread does not run ahead of the link. Without a matched
+  // reader nothing is sent: the wait ends after 200 ms and the sample stays in the writer's history.
+  (void)shaper_->wait_caught_up(offered + payload, UINT64_MAX,
+                                std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
 }
 
 bool KeyframePublisher::write_now(const speleo::Keyframe& msg) {
@@ -111,7 +141,8 @@ KeyframePublisherStats KeyframePublisher::stats() const {
       const std::lock_guard lock(queue_mutex_);
       s.queued = queue_.size() + (sending_ ? 1 : 0);
     }
-    s.paced_wire_bytes = pacer_->bytes_released();
+    s.paced_wire_bytes = shaper_ != nullptr ? shaper_->stats().ip_bytes : pacer_->bytes_released();
+    s.shaped = shaper_ != nullptr;
   }
   s.events = listener_.events();
   return s;

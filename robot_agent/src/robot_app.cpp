@@ -600,7 +600,9 @@ std::string RobotApp::stats_json() const {
        {{"domain_id", options_.dds.domain_id},
         {"transport", std::string(qos::to_string(options_.dds.transport.kind))},
         {"link_budget_bps", options_.dds.link_budget ? options_.dds.link_budget->bits_per_second() : 0.0},
-        {"paced", options_.dds.link_budget && options_.dds.link_budget->pacing.has_value()}}},
+        {"paced", options_.dds.link_budget && options_.dds.link_budget->pacing.has_value()},
+        {"shaped", keyframes_out_ && keyframes_out_->stats().shaped},
+        {"map_wire_bytes", keyframes_out_ ? keyframes_out_->stats().paced_wire_bytes : 0}}},
   };
   j["method"] = std::string(baselines::to_string(options_.baseline.method));
   if (baseline_) {

@@ -98,7 +98,8 @@ using io::yaml::Fields;
 [[nodiscard]] std::optional<qos::LinkBudget::Pacing> read_link_pacing(const Fields& b) {
   const std::optional<io::yaml::PacingFields> f = io::yaml::read_pacing(b);
   if (!f) return std::nullopt;
-  return qos::LinkBudget::Pacing{f->window_ms, f->jitter_margin_ms, f->controller_factor};
+  return qos::LinkBudget::Pacing{f->window_ms, f->jitter_margin_ms, f->controller_factor, f->shape_datagrams,
+                                 f->datagram_mtu_bytes};
 }
 
 void read_dds(const Fields& f, RobotOptions& o) {

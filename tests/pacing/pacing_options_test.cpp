@@ -93,6 +93,19 @@ TEST(RobotPacingOption, EveryFieldIsRead) {
   EXPECT_EQ(fc->period_ms, 500u);
 }
 
+TEST(RobotPacingOption, DatagramUnitShapesBelowTheWriterAtItsMtu) {
+  ScratchDir dir;
+  const robot_agent::RobotOptions def = load(dir, robot_yaml("true"));
+  EXPECT_FALSE(def.dds.link_budget->pacing->shape_datagrams);  // whole samples unless asked
+  const robot_agent::RobotOptions o = load(dir, robot_yaml("{unit: datagram}"));
+  ASSERT_TRUE(o.dds.link_budget && o.dds.link_budget->pacing);
+  EXPECT_TRUE(o.dds.link_budget->pacing->shape_datagrams);
+  EXPECT_EQ(o.dds.link_budget->pacing->datagram_mtu_bytes, 1200u);
+  const robot_agent::RobotOptions m = load(dir, robot_yaml("{unit: datagram, datagram_mtu_bytes: 900}"));
+  EXPECT_EQ(m.dds.link_budget->pacing->datagram_mtu_bytes, 900u);
+  EXPECT_FALSE(load(dir, robot_yaml("{unit: sample}")).dds.link_budget->pacing->shape_datagrams);
+}
+
 TEST(RobotPacingOption, BadValuesAreRefusedNamingTheFileAndTheField) {
   const struct {
     std::string pacing, field;
@@ -104,6 +117,8 @@ TEST(RobotPacingOption, BadValuesAreRefusedNamingTheFileAndTheField) {
       {"{controller_factor: 0.9}", "dds.link_budget.pacing.controller_factor"},
       {"{controller_factor: fast}", "dds.link_budget.pacing.controller_factor"},
       {"{windw_ms: 1000}", "dds.link_budget.pacing.windw_ms"},
+      {"{unit: packet}", "dds.link_budget.pacing.unit"},
+      {"{unit: datagram, datagram_mtu_bytes: 100}", "dds.link_budget.pacing.datagram_mtu_bytes"},
       {"maybe", "dds.link_budget.pacing"},
       {"[1000]", "dds.link_budget.pacing"},
   };
@@ -150,6 +165,13 @@ TEST(MissionPacingOption, TheRunnerPassesItIntoEachRobotsConfig) {
       "{bytes_per_period: 3125, period_ms: 100, pacing: {window_ms: 800, jitter_margin_ms: 3, "
       "controller_factor: 1.25}}",
       "{bytes_per_period: 6250, period_ms: 100, pacing: true}");
+  const robot_agent::RobotOptions shaped = robot_of_mission(
+      mission_yaml(
+          "{bytes_per_period: 3125, period_ms: 100, pacing: {unit: datagram, datagram_mtu_bytes: 1000}}"),
+      1);
+  ASSERT_TRUE(shaped.dds.link_budget && shaped.dds.link_budget->pacing);
+  EXPECT_TRUE(shaped.dds.link_budget->pacing->shape_datagrams);
+  EXPECT_EQ(shaped.dds.link_budget->pacing->datagram_mtu_bytes, 1000u);
   const robot_agent::RobotOptions r1 = robot_of_mission(yaml, 0);
   ASSERT_TRUE(r1.dds.link_budget && r1.dds.link_budget->pacing);
   EXPECT_EQ(r1.dds.link_budget->bytes_per_period, 6250u);  // the robot's own override

@@ -169,16 +169,25 @@ void write_results(const BenchOptions& o, const nlohmann::json& results) {
 
 /// The most bytes (column @p column of [t_ms, ip_bytes, payload_bytes]) that arrived within any window of
 /// @p window_ms (sliding: every window that starts at an arrival, i.e. the maximum over all windows).
-[[nodiscard]] double sliding_max(const nlohmann::json& arrivals, double window_ms, std::size_t column) {
-  double best = 0.0, sum = 0.0;
+/// The most bytes (column) in any window of window_ms ending at an arrival, and when that window ends.
+[[nodiscard]] std::pair<double, double> sliding_max_at(const nlohmann::json& arrivals, double window_ms,
+                                                       std::size_t column) {
+  double best = 0.0, sum = 0.0, at = 0.0;
   std::size_t lo = 0;
   for (std::size_t hi = 0; hi < arrivals.size(); ++hi) {
     sum += arrivals[hi][column].get<double>();
     while (arrivals[hi][0].get<double>() - arrivals[lo][0].get<double>() >= window_ms)
       sum -= arrivals[lo++][column].get<double>();
-    best = std::max(best, sum);
+    if (sum > best) {
+      best = sum;
+      at = arrivals[hi][0].get<double>();
+    }
   }
-  return best;
+  return {best, at};
+}
+
+[[nodiscard]] double sliding_max(const nlohmann::json& arrivals, double window_ms, std::size_t column) {
+  return sliding_max_at(arrivals, window_ms, column).first;
 }
 
 }  // namespace
@@ -248,6 +257,8 @@ int bench_throughput(const BenchOptions& o) {
         {"pace", o.pace},
         {"fc_factor", o.fc_factor},
         {"pace_jitter_ms", o.pace_jitter_ms},
+        {"shape", o.shape},
+        {"shape_mtu", o.shape_mtu},
         {"window_ms", o.window_ms},
         {"domain_id", o.domain_id}}},
       {"target", "every window and the whole run: ip_bytes within 5 % below the budget, never above"}};
@@ -264,6 +275,8 @@ int bench_throughput(const BenchOptions& o) {
     if (o.pace)
       pub_extra.insert(pub_extra.end(), {"--pace", "--fc-factor", std::to_string(o.fc_factor),
                                          "--pace-jitter-ms", std::to_string(o.pace_jitter_ms)});
+    if (o.pace && o.shape)
+      pub_extra.insert(pub_extra.end(), {"--shape", "--shape-mtu", std::to_string(o.shape_mtu)});
     const PairRun run = run_pair(o, t, domain++, {"--count-wire", "--window-ms", std::to_string(o.window_ms)},
                                  pub_extra, timeout_s);
     nlohmann::json r = {{"ok", run.ok}, {"conditions", run.conditions}};
@@ -278,10 +291,12 @@ int bench_throughput(const BenchOptions& o) {
       r["active_s"] = wire["active_s"];
       r["flow_controller_bytes_per_period"] = run.publisher["flow_controller_bytes_per_period"];
       r["total"] = wire["total"];
+      r["publisher"] = run.publisher;
       r["ip"] = window_stats(w, o.window_ms, budget_bps, 0);
       r["payload"] = window_stats(w, o.window_ms, budget_bps, 1);
       r["ip_sliding_max_ratio"] =
           sliding_max(wire["arrivals"], o.window_ms, 1) / (o.window_ms / 1000.0) / budget_bps;
+      r["ip_sliding_max_ends_at_ms"] = sliding_max_at(wire["arrivals"], o.window_ms, 1).second;
       r["payload_sliding_max_ratio"] =
           sliding_max(wire["arrivals"], o.window_ms, 2) / (o.window_ms / 1000.0) / budget_bps;
       r["ip_per_budget_period"] =

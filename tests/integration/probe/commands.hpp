@@ -33,6 +33,10 @@ struct PublishKeyframesOptions {
   bool pace = false;
   double fc_factor = 1.1;
   double pace_jitter_ms = 10.0;
+  /// With pace: shape the writer's datagrams (qos::LinkShaper, datagrams capped at shape_mtu IP bytes)
+  /// instead of pacing whole samples.
+  bool shape = false;
+  std::uint32_t shape_mtu = 1000;
 };
 
 struct ReceiveKeyframesOptions {
@@ -61,6 +65,8 @@ struct BenchOptions {
   bool pace = false;  ///< PublishKeyframesOptions::pace
   double fc_factor = 1.1;
   double pace_jitter_ms = 10.0;
+  bool shape = false;  ///< PublishKeyframesOptions::shape
+  std::uint32_t shape_mtu = 1000;
   double window_ms = 1000.0;
   std::filesystem::path output;
   std::filesystem::path work_dir = "/tmp";

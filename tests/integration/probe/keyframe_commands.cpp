@@ -73,6 +73,8 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
       qos::LinkBudget::Pacing p;
       p.controller_factor = o.fc_factor;
       p.jitter_margin_ms = static_cast<std::uint64_t>(std::llround(o.pace_jitter_ms));
+      p.shape_datagrams = o.shape;
+      p.datagram_mtu_bytes = o.shape_mtu;
       part.link_budget->pacing = p;
       pacing = qos::pacer_options(*part.link_budget);
       wire_cost = qos::wire_cost(*part.link_budget);
@@ -120,6 +122,14 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
         qos::make_flow_controller(*part.link_budget)->max_bytes_per_period;
   report["paced"] = pacing.has_value();
   report["paced_wire_bytes"] = s.paced_wire_bytes;
+  report["shaped"] = s.shaped;
+  if (participant.shaper() != nullptr) {
+    const qos::LinkShaperStats sh = participant.shaper()->stats();
+    report["shaper"] = {{"datagrams", sh.datagrams},
+                        {"ip_bytes", sh.ip_bytes},
+                        {"max_backlog_bytes", sh.max_backlog_bytes},
+                        {"send_failures", sh.send_failures}};
+  }
   report["matched_readers"] = s.events.matched_readers;
   if (!o.ready.empty()) write_file_atomically(o.ready, report.dump());
   if (o.hold_s > 0) report["stopped_by_signal"] = wait_for_stop_signal(seconds(o.hold_s));

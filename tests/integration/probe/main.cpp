@@ -41,6 +41,8 @@ int main(int argc, char** argv) {
   pub->add_flag("--pace", pk.pace, "pace writes with a LinkPacer; flow controller as a bound above");
   pub->add_option("--fc-factor", pk.fc_factor)->check(CLI::Range(1.0, 4.0));
   pub->add_option("--pace-jitter-ms", pk.pace_jitter_ms)->check(CLI::Range(0.0, 500.0));
+  pub->add_flag("--shape", pk.shape, "with --pace: shape the writer's datagrams (qos::LinkShaper)");
+  pub->add_option("--shape-mtu", pk.shape_mtu)->check(CLI::Range(576, 9000));
 
   speleo::probe::ReceiveKeyframesOptions rk;
   CLI::App* sub = app.add_subcommand("receive-keyframes", "receive and validate keyframes");
@@ -74,6 +76,8 @@ int main(int argc, char** argv) {
     cmd->add_flag("--pace", b->pace);
     cmd->add_option("--fc-factor", b->fc_factor)->check(CLI::Range(1.0, 4.0));
     cmd->add_option("--pace-jitter-ms", b->pace_jitter_ms)->check(CLI::Range(0.0, 500.0));
+    cmd->add_flag("--shape", b->shape);
+    cmd->add_option("--shape-mtu", b->shape_mtu)->check(CLI::Range(576, 9000));
     cmd->add_option("--work-dir", b->work_dir);
     cmd->add_option("--output", b->output, "results file (JSON)")->required();
   }

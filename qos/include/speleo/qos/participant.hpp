@@ -4,6 +4,7 @@
 /// (every contained entity) in the destructor.
 
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 
@@ -11,6 +12,7 @@
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
+#include "speleo/qos/link_shaper.hpp"
 #include "speleo/qos/participant_options.hpp"
 #include "speleo/qos/profiles.hpp"
 
@@ -29,6 +31,9 @@ class Participant {
 
   [[nodiscard]] eprosima::fastdds::dds::DomainParticipant& get() const { return *participant_; }
   [[nodiscard]] const ParticipantOptions& options() const { return options_; }
+  /// The link shaper under the UDP transport when the link budget says pacing.shape_datagrams; null
+  /// otherwise. The map writer registers itself with it (LinkShaper::shape_writer).
+  [[nodiscard]] LinkShaper* shaper() const { return shaper_.get(); }
 
   /// @brief The topic @p topic_name of type @p type, registering the type and creating the topic the first
   /// time. @throws std::runtime_error when Fast DDS refuses.
@@ -37,6 +42,7 @@ class Participant {
 
  private:
   ParticipantOptions options_;
+  std::shared_ptr<LinkShaper> shaper_;  // before the participant: its thread sends through it
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   std::mutex topics_mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;

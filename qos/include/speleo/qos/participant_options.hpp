@@ -77,6 +77,12 @@ struct LinkBudget {
     std::uint64_t window_ms = 1000;       ///< LinkPacerOptions::window
     std::uint64_t jitter_margin_ms = 10;  ///< LinkPacerOptions::jitter_margin
     double controller_factor = 1.1;       ///< the flow controller's bound, in budgets
+    /// Shape the map writer's datagrams below the writer instead of pacing whole samples in front of it
+    /// (qos::LinkShaper): the participant's UDP datagrams are capped at datagram_mtu_bytes (IP bytes) so a
+    /// keyframe leaves as pieces of a few percent of a window's budget, and each of the writer's datagrams
+    /// (data, repairs, heartbeats) is sent when its real IP bytes fit the window.
+    bool shape_datagrams = false;
+    std::uint32_t datagram_mtu_bytes = 1200;  ///< 576..9000, with shape_datagrams
   };
   std::optional<Pacing> pacing;
 

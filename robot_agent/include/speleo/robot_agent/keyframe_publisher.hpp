@@ -30,7 +30,9 @@ struct KeyframePublisherOptions {
   bool use_link_budget = false;
   /// When set, samples are paced in front of the writer (qos::LinkPacer, issue 4): publish_message() queues
   /// the sample and a sender thread writes it once its wire cost (wire_cost) fits the budget. The Fast DDS
-  /// flow controller, if used, is then only a hard bound above the pacer.
+  /// flow controller, if used, is then only a hard bound above the pacer. When the participant has a link
+  /// shaper (qos::Participant::shaper(), pacing.shape_datagrams), the writer's datagrams are shaped instead
+  /// and the sender thread only writes the next sample once the shaper's backlog is down to a few datagrams.
   std::optional<qos::LinkPacerOptions> pacing;
   qos::WireCost wire_cost;
 };
@@ -41,7 +43,9 @@ struct KeyframePublisherStats {
   std::uint64_t bytes_published = 0;   ///< serialized payload bytes (CDR, with encapsulation) handed to DDS
   std::uint64_t write_failures = 0;    ///< write() calls that returned an error (history full, ...)
   std::uint64_t queued = 0;            ///< paced: samples waiting for their slot
-  std::uint64_t paced_wire_bytes = 0;  ///< paced: wire cost (WireCost) of the samples released
+  std::uint64_t paced_wire_bytes = 0;  ///< paced: wire cost (WireCost) of the samples released; shaped: the
+                                       ///< IP bytes the shaper sent (data, repairs, heartbeats)
+  bool shaped = false;                 ///< the writer's datagrams go through the participant's shaper
   qos::WriterEvents events;
 };
 
@@ -89,8 +93,12 @@ class KeyframePublisher {
 
   [[nodiscard]] bool write_now(const speleo::Keyframe& msg);
   void send_loop();
+  /// Shaped: waits until the shaper holds at most a few datagrams, writes @p msg, and waits until its
+  /// datagrams reached the shaper (at most 200 ms: none go out without a matched reader).
+  void write_shaped(const speleo::Keyframe& msg);
   // Pacing (options_.pacing): FIFO of samples waiting for the pacer, drained by sender_.
   std::unique_ptr<qos::LinkPacer> pacer_;
+  qos::LinkShaper* shaper_ = nullptr;  // the participant's, when it shapes
   mutable std::mutex queue_mutex_;
   mutable std::condition_variable queue_cv_;
   std::deque<speleo::Keyframe> queue_;
