@@ -159,6 +159,8 @@ DecodeResult decode_checked(std::span<const std::uint8_t> bytes) {
   for (std::size_t i = 0; i < wire.size(); ++i) {
     wire[i] = get_f32(bytes, 12 + 4 * i);
     if (!std::isfinite(wire[i])) return fail("pose[" + std::to_string(i) + "] is not finite");
+    if (i < 3 && std::abs(wire[i]) > kCompactMaxCoordinate)
+      return fail("pose[" + std::to_string(i) + "] is beyond +-1e9 m");
   }
   const geometry::Pose pose = geometry::Pose::from_wire(wire);
 
@@ -169,6 +171,8 @@ DecodeResult decode_checked(std::span<const std::uint8_t> bytes) {
     const float hi = get_f32(bytes, 48 + 4 * static_cast<std::size_t>(i));
     if (!std::isfinite(lo) || !std::isfinite(hi)) return fail("mean box is not finite");
     if (hi < lo) return fail("mean box maximum is below its minimum");
+    if (std::abs(lo) > kCompactMaxCoordinate || std::abs(hi) > kCompactMaxCoordinate)
+      return fail("mean box is beyond +-1e9 m");
     box_min[i] = lo;
     box_max[i] = hi;
   }
@@ -254,6 +258,9 @@ std::vector<std::uint8_t> encode_compact(const KeyframeGmm& kf) {
       throw std::invalid_argument("encode_compact: " + at_component(c) + "negative weight");
     w_max = std::max(w_max, static_cast<double>(g.weight));
     means[c] = rt * (g.mean.cast<double>() - t);
+    if (means[c].cwiseAbs().maxCoeff() > kCompactMaxCoordinate ||
+        t.cwiseAbs().maxCoeff() > kCompactMaxCoordinate)
+      throw std::invalid_argument("encode_compact: " + at_component(c) + "beyond +-1e9 m of the sensor");
     lo = lo.cwiseMin(means[c]);
     hi = hi.cwiseMax(means[c]);
     const Eigen::Matrix3d cov = g.cov.cast<double>();

@@ -200,6 +200,9 @@ TEST(CompactCodec, EncoderRefusesWhatItCannotWrite) {
   KeyframeGmm zero = tunnel_wall(3, 53);
   for (Gaussian& g : zero.mixture.components()) g.weight = 0.0f;
   EXPECT_THROW((void)encode_compact(zero), std::invalid_argument);
+  KeyframeGmm far = tunnel_wall(3, 54);
+  far.mixture.components()[2].mean.x() = 3e9f;  // beyond +-1e9 m of the sensor
+  EXPECT_THROW((void)encode_compact(far), std::invalid_argument);
 }
 
 TEST(CompactCodec, DecoderRejectsEveryTruncationAndTrailingBytes) {
@@ -239,6 +242,11 @@ TEST(CompactCodec, DecoderRejectsCorruptHeaders) {
       {"NaN in box min", [&](auto& b) { put_f32(b, 40, nan); }, "box"},
       {"inf in box max", [&](auto& b) { put_f32(b, 56, inf); }, "box"},
       {"box max below min", [&](auto& b) { put_f32(b, 48, -1e6f); }, "box"},
+      // Found by fuzzing (tests/fuzz/corpus/compact_codec/regression-pose-near-float-max): coordinates near
+      // FLT_MAX decoded, then overflowed float32 on the way back to the sensor frame when re-encoded.
+      {"pose beyond 1e9 m", [&](auto& b) { put_f32(b, 16, 3e38f); }, "pose"},
+      {"box min beyond 1e9 m", [&](auto& b) { put_f32(b, 36, -2e9f); }, "box"},
+      {"box max beyond 1e9 m", [&](auto& b) { put_f32(b, 56, 3.4e38f); }, "box"},
       {"NaN in ln sigma min", [&](auto& b) { put_f32(b, 60, nan); }, "sigma"},
       {"NaN in ln sigma max", [&](auto& b) { put_f32(b, 64, nan); }, "sigma"},
       {"ln sigma range reversed", [&](auto& b) { put_f32(b, 64, -13.0f); }, "sigma"},

@@ -13,8 +13,8 @@
 /// | 5      | 1    | flags, uint8, reserved: must be 0                                                    |
 /// | 6      | 2    | K, number of components, uint16, at most kMaxWireComponents                          |
 /// | 8      | 4    | support size, uint32                                                                 |
-/// | 12     | 24   | sensor pose, 6 float32: tx ty tz rx ry rz (geometry::Pose::to_wire())               |
-/// | 36     | 12   | mean box minimum, 3 float32 (x y z, sensor frame)                                    |
+/// | 12     | 24   | sensor pose, 6 float32: tx ty tz rx ry rz (geometry::Pose::to_wire()), |t| <= 1e9 m    |
+/// | 36     | 12   | mean box minimum, 3 float32 (x y z, sensor frame), |x| <= kCompactMaxCoordinate     |
 /// | 48     | 12   | mean box maximum, 3 float32 (x y z, sensor frame), each >= the minimum               |
 /// | 60     | 4    | ln(sigma) minimum, float32, in [kCompactMinLogSigma, kCompactMaxLogSigma]            |
 /// | 64     | 4    | ln(sigma) maximum, float32, >= the minimum, in the same range                        |
@@ -60,6 +60,10 @@ inline constexpr std::size_t kCompactComponentBytes = 17;
 /// Standard deviations are clamped to [1e-6 m, 1e4 m]: these are ln(1e-6) and ln(1e4) as float32.
 inline constexpr float kCompactMinLogSigma = -13.8155106f;
 inline constexpr float kCompactMaxLogSigma = 9.21034037f;
+/// Pose translations and mean boxes are within +-1e9 m (a planet, with room): beyond it, going between the
+/// map and the sensor frame in float32 can overflow (a fuzzed stream near FLT_MAX did), so neither side
+/// accepts it.
+inline constexpr double kCompactMaxCoordinate = 1e9;
 
 /// @brief Exact size of the compact form for @p k components: 68 + 17 k bytes (1768 for k = 100).
 [[nodiscard]] constexpr std::size_t encoded_size_bytes(std::size_t k) {
