@@ -167,7 +167,7 @@ void LinkBudget::validate() const {
     if (pacing->shape_datagrams && (pacing->datagram_mtu_bytes < 576 || pacing->datagram_mtu_bytes > 9000))
       refuse("link_budget.pacing.datagram_mtu_bytes", "must be in 576..9000");
     const double window_bytes = bytes_per_second() * static_cast<double>(pacing->window_ms) / 1000.0;
-    if (pacing->controller_factor * window_bytes > static_cast<double>(INT32_MAX))
+    if (pacing->bound_factor() * window_bytes > static_cast<double>(INT32_MAX))
       refuse("link_budget.pacing.window_ms", "the controller's bound must fit a signed 32-bit integer");
   }
 }
@@ -220,7 +220,7 @@ std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_con
   if (budget.pacing) {
     const double window_s = static_cast<double>(budget.pacing->window_ms) / 1000.0;
     fc->max_bytes_per_period = static_cast<std::int32_t>(
-        std::ceil(budget.pacing->controller_factor * budget.bytes_per_second() * window_s));
+        std::ceil(budget.pacing->bound_factor() * budget.bytes_per_second() * window_s));
     fc->period_ms = budget.pacing->window_ms;
     return fc;
   }

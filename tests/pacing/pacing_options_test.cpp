@@ -101,6 +101,9 @@ TEST(RobotPacingOption, DatagramUnitShapesBelowTheWriterAtItsMtu) {
   ASSERT_TRUE(o.dds.link_budget && o.dds.link_budget->pacing);
   EXPECT_TRUE(o.dds.link_budget->pacing->shape_datagrams);
   EXPECT_EQ(o.dds.link_budget->pacing->datagram_mtu_bytes, 1200u);
+  // The shaper is the bound: the controller is only kept from holding samples back (4 budgets per window).
+  EXPECT_EQ(qos::make_flow_controller(*o.dds.link_budget)->max_bytes_per_period,
+            static_cast<std::int32_t>(std::ceil(4.0 * 31250.0)));
   const robot_agent::RobotOptions m = load(dir, robot_yaml("{unit: datagram, datagram_mtu_bytes: 900}"));
   EXPECT_EQ(m.dds.link_budget->pacing->datagram_mtu_bytes, 900u);
   EXPECT_FALSE(load(dir, robot_yaml("{unit: sample}")).dds.link_budget->pacing->shape_datagrams);

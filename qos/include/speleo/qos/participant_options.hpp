@@ -83,6 +83,11 @@ struct LinkBudget {
     /// (data, repairs, heartbeats) is sent when its real IP bytes fit the window.
     bool shape_datagrams = false;
     std::uint32_t datagram_mtu_bytes = 1200;  ///< 576..9000, with shape_datagrams
+    /// The flow controller's bound in budgets: controller_factor, but at least 4 when shaping (the shaper is
+    /// the bound then; a controller holding samples back would only let the publisher run ahead of it).
+    [[nodiscard]] double bound_factor() const {
+      return shape_datagrams && controller_factor < 4.0 ? 4.0 : controller_factor;
+    }
   };
   std::optional<Pacing> pacing;
 
