@@ -1,6 +1,6 @@
 /// @file keyframe_subscriber.cpp
 /// @brief Subscriber -> DataReader on speleo/keyframes, profile speleo_keyframe_reader; validation and
-/// sequence accounting per robot.
+/// sequence accounting and duplicate dropping per robot.
 
 #include "speleo/robot_agent/keyframe_subscriber.hpp"
 
@@ -15,6 +15,23 @@ namespace speleo::robot_agent {
 
 using namespace eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
+
+namespace {
+
+/// Gaps and reordering of a new (not duplicate) sequence number @p seq; @p first: the robot's first sample.
+void note_sequence(PeerSequence& peer, std::uint64_t seq, bool first) {
+  if (first) {
+    peer.gaps += seq;  // keyframes 0 .. seq-1 never arrived
+    peer.last_sequence = seq;
+  } else if (seq > peer.last_sequence) {
+    peer.gaps += seq - peer.last_sequence - 1;
+    peer.last_sequence = seq;
+  } else {
+    ++peer.out_of_order;
+  }
+}
+
+}  // namespace
 
 KeyframeSubscriber::KeyframeSubscriber(qos::Participant& participant,
                                        const KeyframeSubscriberOptions& options, Handler handler)
@@ -73,40 +90,37 @@ void KeyframeSubscriber::take_all(DataReader& reader) {
       ++stats_.ignored_own;
       continue;
     }
-    account(msg);
-    idl::KeyframeCheck check = idl::from_message(msg, options_.limits);
-    {
-      const std::lock_guard lock(mutex_);
-      if (check) {
-        ++stats_.accepted;
-      } else {
-        ++stats_.rejected;
-        ++stats_.rejected_by_reason[static_cast<std::size_t>(check.reason)];
-      }
-    }
-    if (check && handler_) handler_(*check.value, msg);
+    const idl::KeyframeCheck check = idl::from_message(msg, options_.limits);
+    if (account(msg, check) && handler_) handler_(*check.value, msg);
     wake_waiters();
   }
 }
 
-void KeyframeSubscriber::account(const speleo::Keyframe& msg) {
-  const std::lock_guard lock(mutex_);
+bool KeyframeSubscriber::account(const speleo::Keyframe& msg, const idl::KeyframeCheck& check) {
+  const std::lock_guard lock(mutex_);  // one lock for the test and the insertion: readers may overlap
   ++stats_.received;
   const auto [it, first] = stats_.peers.try_emplace(msg.robot_id());
   PeerSequence& peer = it->second;
   const std::uint64_t seq = msg.sequence_number();
   ++peer.received;
-  if (first) {
-    peer.gaps += seq;  // keyframes 0 .. seq-1 never arrived
-    peer.last_sequence = seq;
-  } else if (seq > peer.last_sequence) {
-    peer.gaps += seq - peer.last_sequence - 1;
-    peer.last_sequence = seq;
-  } else {
-    ++peer.out_of_order;
+  std::set<std::uint64_t>& accepted = accepted_[msg.robot_id()];
+  if (accepted.count(seq) != 0) {
+    ++peer.duplicates;
+    ++stats_.duplicates;
+    return false;
   }
+  note_sequence(peer, seq, first);
   stats_.sequence_gaps = 0;
   for (const auto& [id, p] : stats_.peers) stats_.sequence_gaps += p.gaps;
+  if (!check) {
+    ++stats_.rejected;
+    ++stats_.rejected_by_reason[static_cast<std::size_t>(check.reason)];
+    return false;
+  }
+  accepted.insert(seq);
+  peer.distinct = accepted.size();
+  ++stats_.accepted;
+  return true;
 }
 
 }  // namespace speleo::robot_agent

@@ -516,10 +516,14 @@ std::string RobotApp::stats_json() const {
       j["deadline_misses_after_gone"] = pl.deadline_misses_after_gone;
       if (const auto it = rs.peers.find(id); it != rs.peers.end()) {
         j["received"] = it->second.received;
+        j["distinct"] = it->second.distinct;
+        j["duplicates"] = it->second.duplicates;
         j["sequence_gaps"] = it->second.gaps;
         j["out_of_order"] = it->second.out_of_order;
       } else {
         j["received"] = 0;
+        j["distinct"] = 0;
+        j["duplicates"] = 0;
       }
       peers[std::to_string(id)] = j;
     }
@@ -548,6 +552,7 @@ std::string RobotApp::stats_json() const {
       {"peer_keyframes_received", rs.received},
       {"peer_keyframes_applied", applied},
       {"peer_keyframes_rejected", rs.rejected},
+      {"peer_keyframe_duplicates", rs.duplicates},
       {"peer_keyframes_rejected_by_reason", rejected},
       {"unknown_peer_keyframes", unknown_peer_keyframes_},
       {"sequence_gaps", rs.sequence_gaps},

@@ -1,7 +1,12 @@
 #pragma once
 /// @file keyframe_subscriber.hpp
 /// @brief Receives peers' keyframes on speleo/keyframes, validates them, counts rejections and sequence gaps
-/// per robot, and hands accepted keyframes to a callback.
+/// per robot, drops duplicates, and hands accepted keyframes to a callback.
+///
+/// Duplicates: a keyframe is identified by (robot_id, sequence_number). A sample whose pair was already
+/// accepted is dropped and counted (stats().duplicates, per peer too) — the same keyframe comes again when
+/// the reader is recreated (every writer serves its whole transient-local history to a new reader) or when
+/// a peer restarts and republishes its outbox. Each keyframe reaches the handler once in this object's life.
 
 #include <array>
 #include <chrono>
@@ -11,6 +16,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -29,10 +35,12 @@ struct KeyframeSubscriberOptions {
 
 /// @brief Per-robot sequence accounting.
 struct PeerSequence {
-  std::uint64_t received = 0;       ///< samples from this robot (accepted or not)
+  std::uint64_t received = 0;       ///< samples from this robot (accepted, rejected or duplicate)
+  std::uint64_t distinct = 0;       ///< keyframes accepted (each (robot_id, sequence_number) once)
+  std::uint64_t duplicates = 0;     ///< samples dropped: their sequence number was already accepted
   std::uint64_t last_sequence = 0;  ///< highest sequence number seen
   std::uint64_t gaps = 0;           ///< sequence numbers skipped (counting from 0)
-  std::uint64_t out_of_order = 0;   ///< samples at or below the highest seen
+  std::uint64_t out_of_order = 0;   ///< new samples below the highest seen (duplicates not counted)
 };
 
 /// @brief Counters of a subscriber (a snapshot).
@@ -40,6 +48,7 @@ struct KeyframeSubscriberStats {
   std::uint64_t received = 0;  ///< valid samples taken from DDS (own robot excluded)
   std::uint64_t accepted = 0;
   std::uint64_t rejected = 0;
+  std::uint64_t duplicates = 0;     ///< received = accepted + rejected + duplicates
   std::uint64_t sequence_gaps = 0;  ///< sum over robots
   std::uint64_t ignored_own = 0;
   std::array<std::uint64_t, idl::kKeyframeRejectionCount> rejected_by_reason{};
@@ -79,7 +88,8 @@ class KeyframeSubscriber {
   };
 
   void take_all(eprosima::fastdds::dds::DataReader& reader);
-  void account(const speleo::Keyframe& msg);
+  /// Counts one peer sample (validated as @p valid); returns whether it is new and valid (to be handed on).
+  [[nodiscard]] bool account(const speleo::Keyframe& msg, const idl::KeyframeCheck& check);
   void wake_waiters();
 
   qos::Participant& participant_;
@@ -87,6 +97,7 @@ class KeyframeSubscriber {
   Handler handler_;
   mutable std::mutex mutex_;
   KeyframeSubscriberStats stats_;
+  std::map<std::uint32_t, std::set<std::uint64_t>> accepted_;  ///< per robot: sequence numbers accepted
   mutable std::mutex wait_mutex_;
   mutable std::condition_variable changed_;
   Listener listener_{*this};  // declared before the entities: it must outlive the reader
