@@ -36,18 +36,34 @@ void note_sequence(PeerSequence& peer, std::uint64_t seq, bool first) {
 KeyframeSubscriber::KeyframeSubscriber(qos::Participant& participant,
                                        const KeyframeSubscriberOptions& options, Handler handler)
     : participant_(participant), options_(options), handler_(std::move(handler)) {
-  Topic& topic =
-      participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
+  topic_ =
+      &participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
   subscriber_ = participant_.get().create_subscriber(SUBSCRIBER_QOS_DEFAULT);
   if (subscriber_ == nullptr)
     throw std::runtime_error("keyframe subscriber: could not create the subscriber");
-  const DataReaderQos rqos = qos::reader_qos(*subscriber_, idl::kKeyframes.reader_profile);
-  reader_ = subscriber_->create_datareader(&topic, rqos, &listener_);
-  if (reader_ == nullptr) {
+  try {
+    create_reader();
+  } catch (...) {
     participant_.get().delete_subscriber(subscriber_);
+    throw;
+  }
+}
+
+void KeyframeSubscriber::create_reader() {
+  const DataReaderQos rqos = qos::reader_qos(*subscriber_, idl::kKeyframes.reader_profile);
+  reader_ = subscriber_->create_datareader(topic_, rqos, &listener_);
+  if (reader_ == nullptr)
     throw std::runtime_error("keyframe subscriber: could not create the data reader (profile " +
                              std::string(idl::kKeyframes.reader_profile) + ")");
-  }
+}
+
+void KeyframeSubscriber::recreate_reader() {
+  if (reader_ != nullptr && subscriber_->delete_datareader(reader_) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error("keyframe subscriber: could not delete the data reader");
+  reader_ = nullptr;
+  create_reader();
+  const std::lock_guard lock(mutex_);
+  ++stats_.reader_recreations;
 }
 
 KeyframeSubscriber::~KeyframeSubscriber() {
@@ -71,6 +87,12 @@ bool KeyframeSubscriber::wait_for(const std::function<bool(const KeyframeSubscri
   return changed_.wait_for(lock, timeout, [&] { return done(stats()); });
 }
 
+std::uint64_t KeyframeSubscriber::distinct(std::uint32_t robot_id) const {
+  const std::lock_guard lock(mutex_);
+  const auto it = accepted_.find(robot_id);
+  return it == accepted_.end() ? 0 : it->second.size();
+}
+
 void KeyframeSubscriber::wake_waiters() {
   { const std::lock_guard lock(wait_mutex_); }  // a waiter is either before its check or asleep
   changed_.notify_all();
@@ -92,6 +114,7 @@ void KeyframeSubscriber::take_all(DataReader& reader) {
     }
     const idl::KeyframeCheck check = idl::from_message(msg, options_.limits);
     if (account(msg, check) && handler_) handler_(*check.value, msg);
+    if (options_.on_sample) options_.on_sample(msg.robot_id(), distinct(msg.robot_id()));
     wake_waiters();
   }
 }

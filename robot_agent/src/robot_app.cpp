@@ -157,6 +157,16 @@ RobotApp::RobotApp(RobotOptions options)
   keyframes_out_ = std::make_unique<KeyframePublisher>(*participant_, po);
   KeyframeSubscriberOptions so;
   so.ignore_robot_id = options_.robot_id;
+  if (options_.stall_timeout_s > 0.0 && options_.baseline.method == baselines::MapMethod::kGmm) {
+    qos::StallOptions stall;
+    stall.timeout =
+        std::chrono::milliseconds(std::max<std::int64_t>(1, std::llround(options_.stall_timeout_s * 1e3)));
+    stall_watch_ = std::make_unique<PeerStallWatch>(stall);
+    // A robot that is no peer never has a status in the watch, so it is never stalled.
+    so.on_sample = [this](std::uint32_t id, std::uint64_t distinct) {
+      stall_watch_->on_samples(id, distinct, Clock::now());
+    };
+  }
   keyframes_in_ = std::make_unique<KeyframeSubscriber>(
       *participant_, so,
       [this](const idl::ReceivedKeyframe& kf, const speleo::Keyframe&) { on_peer_keyframe(kf); });
@@ -250,6 +260,7 @@ int RobotApp::run(bool exit_when_settled) {
       drain_peer_keyframes();
       const auto now = Clock::now();
       if (now >= next_status) {
+        watch_peer_stalls();
         publish_status();
         io::write_file_atomic(options_.output_dir / "stats.json", stats_json());  // live view, 1 Hz
         next_status += std::chrono::seconds(1);
@@ -380,6 +391,7 @@ void RobotApp::on_peer_status(const speleo::RobotStatus& s) {
     const std::lock_guard lock(peers_mutex_);
     const auto it = peers_.find(s.robot_id());
     if (it == peers_.end()) return;
+    if (stall_watch_) stall_watch_->on_status(s.robot_id(), s.keyframes_published(), Clock::now());
     if (s.state() == speleo::ROBOT_STOPPED && !it->second.input_done) {
       it->second.input_done = true;
       it->second.final_published = s.keyframes_published();
@@ -398,6 +410,15 @@ void RobotApp::on_peer_change(std::uint32_t peer, PeerChange change) {
   peer_change_pending_ = true;
   { const std::lock_guard lock(queue_mutex_); }
   queue_changed_.notify_all();
+}
+
+void RobotApp::watch_peer_stalls() {
+  if (!stall_watch_) return;
+  const std::optional<std::string> why = stall_watch_->take_stalled(Clock::now());
+  if (!why) return;
+  std::cout << "robot " << options_.robot_id << ": no keyframe for " << options_.stall_timeout_s << " s from "
+            << *why << ": recreating the keyframe reader" << std::endl;
+  keyframes_in_->recreate_reader();
 }
 
 bool RobotApp::settled() const {
@@ -553,6 +574,7 @@ std::string RobotApp::stats_json() const {
       {"peer_keyframes_applied", applied},
       {"peer_keyframes_rejected", rs.rejected},
       {"peer_keyframe_duplicates", rs.duplicates},
+      {"keyframe_reader_recreations", rs.reader_recreations},
       {"peer_keyframes_rejected_by_reason", rejected},
       {"unknown_peer_keyframes", unknown_peer_keyframes_},
       {"sequence_gaps", rs.sequence_gaps},
@@ -607,7 +629,8 @@ std::string RobotApp::stats_json() const {
         {"link_budget_bps", options_.dds.link_budget ? options_.dds.link_budget->bits_per_second() : 0.0},
         {"paced", options_.dds.link_budget && options_.dds.link_budget->pacing.has_value()},
         {"shaped", keyframes_out_ && keyframes_out_->stats().shaped},
-        {"map_wire_bytes", keyframes_out_ ? keyframes_out_->stats().paced_wire_bytes : 0}}},
+        {"map_wire_bytes", keyframes_out_ ? keyframes_out_->stats().paced_wire_bytes : 0},
+        {"stall_timeout_s", stall_watch_ ? options_.stall_timeout_s : 0.0}}},
   };
   j["method"] = std::string(baselines::to_string(options_.baseline.method));
   if (baseline_) {

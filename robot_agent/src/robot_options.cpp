@@ -104,7 +104,7 @@ using io::yaml::Fields;
 
 void read_dds(const Fields& f, RobotOptions& o) {
   std::set<std::string> keys = io::yaml::dds_network_keys();
-  keys.insert({"domain_id", "transport", "link_budget"});
+  keys.insert({"domain_id", "transport", "link_budget", "stall_timeout_s"});
   f.only(keys);
   const io::yaml::DdsNetworkFields net = io::yaml::read_dds_network(f);
   if (net.interfaces) o.dds.transport.interface_whitelist = *net.interfaces;
@@ -112,6 +112,7 @@ void read_dds(const Fields& f, RobotOptions& o) {
   if (net.discovery_server)
     o.dds.discovery_server = qos::parse_discovery_server(*net.discovery_server, net.discovery_server_id);
   o.dds.domain_id = static_cast<std::uint32_t>(f.integer("domain_id", o.dds.domain_id, 0, 232));
+  o.stall_timeout_s = f.number("stall_timeout_s", o.stall_timeout_s, 0.0, 86400.0);
   const std::string transport = f.text("transport", "udp");
   try {
     o.dds.transport.kind = qos::parse_transport_kind(transport);

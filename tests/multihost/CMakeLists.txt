@@ -12,9 +12,10 @@ foreach(suite chain fault)
                                        speleo::io nlohmann_json::nlohmann_json speleo_warnings)
   add_dependencies(${exe} speleo-mission speleo-link-forwarder)
 endforeach()
-# The options without a network (label multihost, runs anywhere).
+# The options without a network (label multihost, runs anywhere); robot_agent reads the robot configs back.
 add_executable(test_multihost_options network_options_test.cpp)
 target_link_libraries(test_multihost_options PRIVATE speleo_test_support GTest::gtest_main speleo::qos speleo::mission
+                                                     speleo::robot_agent
                                                      speleo_warnings)
 gtest_discover_tests(test_multihost_options DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "multihost" TIMEOUT 60)
 gtest_discover_tests(test_multihost_chain DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "multihost" TIMEOUT 300)

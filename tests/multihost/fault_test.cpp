@@ -3,18 +3,22 @@
 /// own network namespaces, discovery through the discovery server, the robot on a 0.25 Mbit/s tbf link.
 /// - 10 % packet loss and 200 ms delay each way (speleo-link-forwarder, tests/multihost/loss-mission.yaml,
 ///   domain 121): every keyframe the robot published reaches the mothership, once.
-/// - a 60 s outage (the robot's link down, outage-mission.yaml, domain 122): nothing reaches the mothership
-///   while it lasts, the robot's writer keeps every keyframe (no write failure), and the queue drains after:
-///   the mothership ends with every keyframe, once.
-/// Oracles: the robot's own published count and the mothership's journal; the forwarder's and the
+/// - a 60 s outage (robot 1's link down, outage-mission.yaml, domain 122, a second robot beside it): nothing
+///   reaches the mothership while it lasts, the robot's writer keeps every keyframe (no write failure), and
+///   the queue drains after: the mothership ends with every keyframe of both robots, once, and robot 2 with
+///   every one of robot 1's applied once.
+/// Oracles: the robots' own published counts and the mothership's journal; the forwarder's and the
 /// mothership's counters show the fault really happened.
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <csignal>
+#include <functional>
 #include <map>
 #include <set>
+#include <sstream>
 #include <thread>
 
 #include "multihost_lab.hpp"
@@ -24,32 +28,39 @@ namespace speleo::test {
 namespace {
 
 const std::vector<std::uint32_t> kRobots = {1};
+const std::vector<std::uint32_t> kOutageRobots = {1, 2};
 
-/// Every keyframe robot 1 published is journalled once, sequence numbers without a gap or repeat.
-void expect_every_keyframe_once(const std::filesystem::path& out) {
-  const nlohmann::json stats = read_json_file(out / "robots" / "1" / "stats.json");
-  ASSERT_TRUE(stats.is_object());
-  const auto published = stats["keyframes_published"].get<std::uint64_t>();
-  EXPECT_EQ(stats["keyframe_write_failures"].get<std::uint64_t>(), 0u);
-  const std::vector<JournalledKeyframe> journal = read_journal(out / "mothership");
-  std::set<std::uint64_t> sequences;
-  for (const JournalledKeyframe& j : journal) {
-    EXPECT_EQ(j.robot_id, 1u);
-    EXPECT_TRUE(sequences.insert(j.sequence).second) << "keyframe " << j.sequence << " journalled twice";
+/// Every keyframe each of @p robots published is journalled once, sequence numbers without a gap or repeat.
+void expect_every_keyframe_once(const std::filesystem::path& out, const std::vector<std::uint32_t>& robots) {
+  std::map<std::uint32_t, std::set<std::uint64_t>> sequences;
+  for (const JournalledKeyframe& j : read_journal(out / "mothership")) {
+    EXPECT_TRUE(std::count(robots.begin(), robots.end(), j.robot_id)) << "robot " << j.robot_id;
+    EXPECT_TRUE(sequences[j.robot_id].insert(j.sequence).second)
+        << "robot " << j.robot_id << " keyframe " << j.sequence << " journalled twice";
   }
-  EXPECT_EQ(journal.size(), published);
-  ASSERT_FALSE(sequences.empty());
-  EXPECT_EQ(*sequences.rbegin() - *sequences.begin() + 1, sequences.size())
-      << "a gap in the sequence numbers";
+  for (const std::uint32_t id : robots) {
+    const nlohmann::json stats = read_json_file(out / "robots" / std::to_string(id) / "stats.json");
+    ASSERT_TRUE(stats.is_object()) << "robot " << id;
+    EXPECT_EQ(stats["keyframe_write_failures"].get<std::uint64_t>(), 0u) << "robot " << id;
+    const std::set<std::uint64_t>& s = sequences[id];
+    EXPECT_EQ(s.size(), stats["keyframes_published"].get<std::uint64_t>()) << "robot " << id;
+    ASSERT_FALSE(s.empty()) << "robot " << id;
+    EXPECT_EQ(*s.rbegin() - *s.begin() + 1, s.size()) << "a gap in robot " << id << "'s sequence numbers";
+  }
 }
 
-/// Polls until the mission is complete (robot done, mothership holding all), then stops it (SIGTERM).
-void finish(ChildProcess& mission, const std::filesystem::path& out, std::chrono::seconds timeout) {
+/// Polls until the mission is complete (robots done, mothership holding all, and @p also), then stops it
+/// (SIGTERM).
+void finish(
+    ChildProcess& mission, const std::filesystem::path& out, std::chrono::seconds timeout,
+    const std::vector<std::uint32_t>& robots = kRobots,
+    const std::function<bool()>& also = [] { return true; }) {
   MissionProgress progress;
   const bool complete = poll_until(
       [&] {
-        progress = read_progress(out, kRobots);
-        return progress.complete(kRobots) || mission.wait(std::chrono::milliseconds(0)).has_value();
+        progress = read_progress(out, robots);
+        return (progress.complete(robots) && also()) ||
+               mission.wait(std::chrono::milliseconds(0)).has_value();
       },
       timeout);
   mission.send(SIGTERM);
@@ -71,7 +82,7 @@ TEST(LinkFault, TenPercentLossAnd200msDelayLoseNoKeyframe) {
   finish(*mission, out, std::chrono::seconds(180));
   forwarder.send(SIGTERM);
   ASSERT_EQ(forwarder.wait(std::chrono::seconds(10)), 0) << forwarder.output();
-  expect_every_keyframe_once(out);
+  expect_every_keyframe_once(out, kRobots);
 
   // The fault was real: about 10 % of the IPv4 frames dropped each way (binomial, 5 sigma).
   const nlohmann::json fwd = read_json_file(dir / "forwarder.json");
@@ -84,24 +95,33 @@ TEST(LinkFault, TenPercentLossAnd200msDelayLoseNoKeyframe) {
   std::cout << "loss: " << fwd.dump() << std::endl;
 }
 
+/// Robot @p id's stats.json entry for peer @p peer (null before it exists).
+[[nodiscard]] nlohmann::json peer_stats(const std::filesystem::path& out, std::uint32_t id,
+                                        std::uint32_t peer) {
+  const nlohmann::json s = read_json_file(out / "robots" / std::to_string(id) / "stats.json");
+  if (!s.is_object() || !s.contains("peers") || !s["peers"].contains(std::to_string(peer))) return nullptr;
+  return s["peers"][std::to_string(peer)];
+}
+
 // A 60 s outage is longer than every discovery lease (3 s): the server drops the robot and tells the
-// mothership, which drops the robot's writer, but nobody can tell the robot, which keeps its old proxy of the
-// mothership's reader. When the link comes back and a heartbeat beats the mothership's initial ACKNACK
-// (about 2 runs in 3 here), the mothership asks again for the keyframes it had before the outage and the
-// robot's old proxy ignores it: the reader never delivers another sample (qos/stall_detector.hpp). The
-// mothership's stall watch (dds.stall_timeout_s, 10 s by default) recreates its keyframe reader then; the
-// test's oracle is only the outcome, every keyframe once, and it prints how often the watch acted.
+// mothership and robot 2, which drop robot 1's writer, but nobody can tell robot 1, which keeps its old
+// proxies of their readers. When the link comes back and a heartbeat beats a reader's initial ACKNACK (about
+// 2 runs in 3 here), that reader asks again for the keyframes it had before the outage and robot 1's old
+// proxy ignores it: the reader never delivers another sample (qos/stall_detector.hpp). The stall watches of
+// the mothership (mothership.stall_timeout_s) and of robot 2 (dds.peer_stall_timeout_s), 10 s each, recreate
+// their keyframe readers then; the test's oracle is only the outcome, every keyframe once at the mothership
+// and at robot 2, and it prints how often each watch acted.
 TEST(LinkFault, SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
   if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
   ScratchDir dir;
-  const NetnsLab lab("spl122", "10.77.122", {"robot1:11:250kbit", "mothership:20"});
+  const NetnsLab lab("spl122", "10.77.122", {"robot1:11:250kbit", "robot2:12:250kbit", "mothership:20"});
   const std::filesystem::path out = dir / "mission";
   auto mission = start_mission(multihost_mission("outage-mission.yaml"), out);
   // The outage starts once the mothership has fused a few keyframes (so discovery and matching are done).
   MissionProgress p;
   ASSERT_TRUE(poll_until(
       [&] {
-        p = read_progress(out, kRobots);
+        p = read_progress(out, kOutageRobots);
         return p.fused.count(1) && p.fused.at(1) >= 3;
       },
       std::chrono::seconds(60)))
@@ -111,19 +131,43 @@ TEST(LinkFault, SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
   const auto outage_end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   // Let the 3 s lease and the in-flight samples settle, then the mothership must hear nothing more.
   std::this_thread::sleep_for(std::chrono::seconds(5));  // part of the outage, not a wait for a result
-  const MissionProgress at_start = read_progress(out, kRobots);
+  const MissionProgress at_start = read_progress(out, kOutageRobots);
   std::this_thread::sleep_until(outage_end);  // the outage itself: 60 s with the link down
-  const MissionProgress at_end = read_progress(out, kRobots);
+  const MissionProgress at_end = read_progress(out, kOutageRobots);
   lab.link("robot1", true);
   EXPECT_EQ(at_end.fused.at(1), at_start.fused.at(1)) << "keyframes crossed a link that was down";
   EXPECT_GT(at_end.published.at(1), at_end.fused.at(1))
       << "the robot published nothing during the outage: " << at_end.describe();
-  finish(*mission, out, std::chrono::seconds(120));
-  expect_every_keyframe_once(out);
+  // Robot 2 ends with every keyframe robot 1 published, each applied once (duplicates dropped).
+  const auto robot2_has_all = [&] {
+    const nlohmann::json r1 = read_json_file(out / "robots" / "1" / "stats.json");
+    const nlohmann::json p1 = peer_stats(out, 2, 1);
+    return r1.is_object() && !p1.is_null() && r1["state"] != "mapping" &&
+           p1["applied"].get<std::uint64_t>() >= r1["keyframes_published"].get<std::uint64_t>();
+  };
+  finish(*mission, out, std::chrono::seconds(120), kOutageRobots, robot2_has_all);
+  expect_every_keyframe_once(out, kOutageRobots);
+  const nlohmann::json r1 = read_json_file(out / "robots" / "1" / "stats.json");
+  const nlohmann::json r2 = read_json_file(out / "robots" / "2" / "stats.json");
+  const nlohmann::json p1 = r2["peers"]["1"];
+  const auto published1 = r1["keyframes_published"].get<std::uint64_t>();
+  EXPECT_EQ(p1["applied"].get<std::uint64_t>(), published1) << p1.dump();
+  EXPECT_EQ(p1["distinct"].get<std::uint64_t>(), published1) << p1.dump();
+  EXPECT_EQ(p1["sequence_gaps"].get<std::uint64_t>(), 0u) << p1.dump();
   const nlohmann::json summary = read_json_file(out / "mothership" / "summary.json");
   std::cout << "outage: at its start " << at_start.describe() << "at its end " << at_end.describe()
             << "; mothership service " << summary["service"].dump() << ", dds " << summary["dds"].dump()
-            << std::endl;
+            << "; robot 2: peer 1 " << p1.dump() << ", keyframe_reader_recreations "
+            << r2["keyframe_reader_recreations"] << std::endl;
+  // Which watch acted, and on what (the processes' log lines).
+  for (const auto& e : std::filesystem::recursive_directory_iterator(out)) {
+    if (e.path().extension() != ".log") continue;
+    std::istringstream lines(read_file(e.path()));
+    for (std::string line; std::getline(lines, line);)
+      if (line.find("recreating the keyframe reader") != std::string::npos)
+        std::cout << "outage: " << e.path().parent_path().filename().string() << "/"
+                  << e.path().filename().string() << ": " << line << std::endl;
+  }
 }
 
 }  // namespace

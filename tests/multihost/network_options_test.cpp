@@ -10,6 +10,7 @@
 #include "speleo/io/read_error.hpp"
 #include "speleo/mission/mission_options.hpp"
 #include "speleo/qos/participant_options.hpp"
+#include "speleo/robot_agent/robot_options.hpp"
 #include "test_env.hpp"
 
 namespace speleo::test {
@@ -110,6 +111,24 @@ TEST(MissionHosts, EachProcessGetsItsHostsInterfaceAndTheServer) {
       "--interface", "10.77.0.30", "--discovery-server", "10.77.0.1:11811", "--discovery-server-id", "0"};
   EXPECT_EQ(relay, want);
   EXPECT_FALSE(mission::network_of(m, "mothership").interfaces.has_value()) << "no host: the defaults";
+}
+
+/// The robot config speleo-mission writes for robot 1 of a mission whose dds: section is @p dds, read back.
+[[nodiscard]] robot_agent::RobotOptions robot_of(const ScratchDir& dir, const std::string& dds) {
+  write_file(dir / "m.yaml", "mission: m\ndds: " + dds +
+                                 "\nrobots:\n  - {id: 1, start_transform: [0, 0, 0, 0, 0, 0],\n"
+                                 "     input: {kind: flight, world: procedural, waypoints: [[0, 0, 0]]}}\n");
+  write_file(dir / "robot.yaml", mission::robot_config_yaml(mission::load_mission(dir / "m.yaml"), 0));
+  return robot_agent::load_robot_options(dir / "robot.yaml");
+}
+
+TEST(MissionStallOption, EachRobotGetsThePeerStallTimeoutTenByDefaultAndZeroTurnsItOff) {
+  ScratchDir dir;
+  EXPECT_EQ(robot_of(dir, "{domain_id: 3}").stall_timeout_s, 10.0);
+  EXPECT_EQ(robot_of(dir, "{domain_id: 3, peer_stall_timeout_s: 25}").stall_timeout_s, 25.0);
+  EXPECT_EQ(robot_of(dir, "{domain_id: 3, peer_stall_timeout_s: 0}").stall_timeout_s, 0.0);
+  EXPECT_NE(mission_error("dds: {domain_id: 1, peer_stall_timeout_s: -1}\n").find("dds.peer_stall_timeout_s"),
+            std::string::npos);
 }
 
 }  // namespace

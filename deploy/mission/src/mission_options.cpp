@@ -146,11 +146,12 @@ MissionOptions load_mission(const std::filesystem::path& path) {
 
   const Fields dds = top.child("dds", true);
   std::set<std::string> dds_keys = io::yaml::dds_network_keys();
-  dds_keys.insert({"domain_id", "transport"});
+  dds_keys.insert({"domain_id", "transport", "peer_stall_timeout_s"});
   dds.only(dds_keys);
   m.network = io::yaml::read_dds_network(dds);
   m.domain_id = static_cast<std::uint32_t>(dds.integer("domain_id", 0, 0, 232, true));
   m.transport = dds.text("transport", m.transport);
+  m.peer_stall_timeout_s = dds.number("peer_stall_timeout_s", m.peer_stall_timeout_s, 0.0, 86400.0);
   if (m.transport != "udp" && m.transport != "shm")
     dds.fail("transport", "expected udp or shm, got '" + m.transport + "'");
   const std::optional<LinkBudgetOptions> budget = read_budget(top, "link_budget", std::nullopt);
@@ -333,6 +334,7 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   root["baseline"]["resolution"] = m.baseline_resolution;
   root["dds"]["domain_id"] = m.domain_id;
   root["dds"]["transport"] = m.transport;
+  root["dds"]["stall_timeout_s"] = m.peer_stall_timeout_s;
   io::yaml::write_dds_network(network_of(m, "robot" + std::to_string(r.id)), root["dds"]);
   if (r.link_budget) {
     root["dds"]["link_budget"]["bytes_per_period"] = r.link_budget->bytes_per_period;

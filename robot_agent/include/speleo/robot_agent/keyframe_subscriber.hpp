@@ -20,6 +20,7 @@
 
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
 
 #include "speleo/idl/keyframe_message.hpp"
 #include "speleo/qos/event_counters.hpp"
@@ -31,6 +32,9 @@ struct KeyframeSubscriberOptions {
   idl::KeyframeLimits limits;
   /// Samples from this robot (normally the receiver's own id) are ignored.
   std::optional<std::uint32_t> ignore_robot_id;
+  /// When set, called on the DDS thread after every peer sample taken (duplicates and rejected ones too)
+  /// with the robot's id and the distinct keyframes accepted from it (a stall watch's samples).
+  std::function<void(std::uint32_t robot_id, std::uint64_t distinct)> on_sample;
 };
 
 /// @brief Per-robot sequence accounting.
@@ -51,6 +55,7 @@ struct KeyframeSubscriberStats {
   std::uint64_t duplicates = 0;     ///< received = accepted + rejected + duplicates
   std::uint64_t sequence_gaps = 0;  ///< sum over robots
   std::uint64_t ignored_own = 0;
+  std::uint64_t reader_recreations = 0;  ///< recreate_reader() calls
   std::array<std::uint64_t, idl::kKeyframeRejectionCount> rejected_by_reason{};
   std::map<std::uint32_t, PeerSequence> peers;
   qos::ReaderEvents events;
@@ -68,6 +73,13 @@ class KeyframeSubscriber {
   ~KeyframeSubscriber();
   KeyframeSubscriber(const KeyframeSubscriber&) = delete;
   KeyframeSubscriber& operator=(const KeyframeSubscriber&) = delete;
+
+  /// Deletes the DataReader and creates a new one (a new GUID) on the same subscriber and listener: every
+  /// matched writer serves it its whole transient-local history again, and the duplicates are dropped
+  /// (qos/stall_detector.hpp says when this is needed). Call it from one thread, never together with the
+  /// destructor; the listener's callbacks on the old reader end before it is deleted (Fast DDS holds the
+  /// reader's lock for them). @throws std::runtime_error when the new reader cannot be created.
+  void recreate_reader();
 
   [[nodiscard]] KeyframeSubscriberStats stats() const;
   /// Waits until @p done(stats()) holds or @p timeout passes; returns whether it holds.
@@ -87,7 +99,9 @@ class KeyframeSubscriber {
     KeyframeSubscriber& owner_;
   };
 
+  void create_reader();  ///< reader_ on subscriber_, topic_, listener_; throws when refused
   void take_all(eprosima::fastdds::dds::DataReader& reader);
+  [[nodiscard]] std::uint64_t distinct(std::uint32_t robot_id) const;
   /// Counts one peer sample (validated as @p valid); returns whether it is new and valid (to be handed on).
   [[nodiscard]] bool account(const speleo::Keyframe& msg, const idl::KeyframeCheck& check);
   void wake_waiters();
@@ -101,6 +115,7 @@ class KeyframeSubscriber {
   mutable std::mutex wait_mutex_;
   mutable std::condition_variable changed_;
   Listener listener_{*this};  // declared before the entities: it must outlive the reader
+  eprosima::fastdds::dds::Topic* topic_ = nullptr;
   eprosima::fastdds::dds::Subscriber* subscriber_ = nullptr;
   eprosima::fastdds::dds::DataReader* reader_ = nullptr;
 };

@@ -14,6 +14,12 @@
 /// exhausted the robot keeps serving and applying peers' keyframes; it is *settled* once every configured
 /// peer has announced that its input is done and all of that peer's published keyframes were applied here.
 /// Outputs go to the output folder (see write_outputs()).
+///
+/// Stall watch (method gmm, dds.stall_timeout_s > 0, peer_stall_watch.hpp): peers' statuses and the peer
+/// samples taken feed a qos::StallDetector; about once a second the main loop asks it, and when a peer
+/// reports more keyframes than this robot took from it and none came for the timeout while its status is
+/// fresh, the keyframe reader is recreated (a log line names the peer; stats.json
+/// keyframe_reader_recreations): the Fast DDS 2.9 re-match after a long outage (qos/stall_detector.hpp).
 
 #include <atomic>
 #include <chrono>
@@ -42,6 +48,7 @@
 #include "speleo/robot_agent/keyframe_subscriber.hpp"
 #include "speleo/robot_agent/motion_timeline.hpp"
 #include "speleo/robot_agent/peer_monitor.hpp"
+#include "speleo/robot_agent/peer_stall_watch.hpp"
 #include "speleo/robot_agent/robot_options.hpp"
 #include "speleo/sensors/keyframe_selector.hpp"
 
@@ -92,6 +99,8 @@ class RobotApp {
   void on_peer_keyframe(const idl::ReceivedKeyframe& kf);
   void on_peer_status(const speleo::RobotStatus& status);
   void on_peer_change(std::uint32_t peer, PeerChange change);
+  /// Main thread, about once a second: recreates the keyframe reader when a peer is stalled.
+  void watch_peer_stalls();
   void publish_status();
   void odometry_loop();
   [[nodiscard]] bool settled() const;
@@ -145,6 +154,8 @@ class RobotApp {
   std::atomic<bool> odometry_stopped_{false};
   std::atomic<bool> peer_change_pending_{false};  ///< a peer was lost, left or came back: write stats.json
   std::atomic<std::uint64_t> status_published_{0};
+  /// Fed from DDS threads, asked by the main thread (thread-safe itself); null when the watch is off.
+  std::unique_ptr<PeerStallWatch> stall_watch_;
 
   // DDS entities, in creation order (destroyed in reverse).
   std::unique_ptr<qos::Participant> participant_;

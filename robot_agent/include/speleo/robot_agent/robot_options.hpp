@@ -33,6 +33,7 @@
 /// #   + interfaces, initial_peers, discovery: {server: "ADDR:PORT"} (speleo/io/dds_network_fields.hpp)
 /// #   link_budget + mtu_bytes, pacing: true | {window_ms, jitter_margin_ms, controller_factor}
 /// #     (speleo/io/pacing_fields.hpp; keyframes paced in front of the writer, method gmm only)
+/// #   + stall_timeout_s: 10   # the peers' stall watch (RobotOptions::stall_timeout_s); 0 turns it off
 /// odometry: {rate_hz: 10}
 /// ```
 
@@ -125,6 +126,10 @@ struct RobotOptions {
   double lambda = 0.6;      ///< keyframe overlap threshold
   LocalGridOptions grid;
   qos::ParticipantOptions dds;  ///< domain, transport, link budget (name is set from the robot id)
+  /// `dds.stall_timeout_s`, method gmm: the peer keyframe reader is recreated when a peer's status reports
+  /// more keyframes than this robot took from it and none came for this long while that status is fresh
+  /// (peer_stall_watch.hpp, qos/stall_detector.hpp say why); 0 turns the watch off.
+  double stall_timeout_s = 10.0;
   double odometry_rate_hz = 10.0;
   planning::PlannerConfig planner;   ///< `planner` section (explore input only)
   BaselineOptions baseline;          ///< `method` and `baseline` sections

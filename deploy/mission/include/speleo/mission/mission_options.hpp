@@ -13,6 +13,8 @@
 /// skip_missing: false          # SDF worlds: load the rest when a model is missing
 /// dds: {domain_id: 40, transport: udp}          # udp (loopback) or shm
 /// #   multi-host: + interfaces, initial_peers, discovery: {server: "ADDR:PORT", server_id: 0}
+/// #   + peer_stall_timeout_s: 10   # every robot's stall watch over its peers' keyframes (the robot config's
+/// #     dds.stall_timeout_s; 0: off); the mothership's own is mothership.stall_timeout_s
 /// hosts:                       # optional: where each process runs (deploy/netns, README "Multi-host run")
 ///   robot1: {address: 10.77.0.11, netns: speleo-robot1}   # robot<ID>, mothership, relay, earth, discovery
 
@@ -123,6 +125,8 @@ struct MissionOptions {
   double stop_timeout_s = 10.0;
   std::uint32_t domain_id = 0;
   std::string transport = "udp";
+  /// `dds.peer_stall_timeout_s`: each robot's dds.stall_timeout_s (robot_options.hpp; 0: off)
+  double peer_stall_timeout_s = 10.0;
   io::yaml::DdsNetworkFields network;  ///< dds: interfaces, initial_peers, discovery (defaults: loopback)
   /// hosts: by role ("robot1", "mothership", "relay", "earth", "discovery"). With a `discovery` host and
   /// dds.discovery set, speleo-mission starts fast-discovery-server there.
