@@ -1,6 +1,6 @@
 /// @file keyframe_subscriber.cpp
 /// @brief Subscriber -> DataReader on speleo/keyframes, profile speleo_keyframe_reader; validation and
-/// sequence accounting per robot.
+/// sequence accounting and duplicate dropping per robot.
 
 #include "speleo/robot_agent/keyframe_subscriber.hpp"
 
@@ -16,21 +16,54 @@ namespace speleo::robot_agent {
 using namespace eprosima::fastdds::dds;
 using eprosima::fastrtps::types::ReturnCode_t;
 
+namespace {
+
+/// Gaps and reordering of a new (not duplicate) sequence number @p seq; @p first: the robot's first sample.
+void note_sequence(PeerSequence& peer, std::uint64_t seq, bool first) {
+  if (first) {
+    peer.gaps += seq;  // keyframes 0 .. seq-1 never arrived
+    peer.last_sequence = seq;
+  } else if (seq > peer.last_sequence) {
+    peer.gaps += seq - peer.last_sequence - 1;
+    peer.last_sequence = seq;
+  } else {
+    ++peer.out_of_order;
+  }
+}
+
+}  // namespace
+
 KeyframeSubscriber::KeyframeSubscriber(qos::Participant& participant,
                                        const KeyframeSubscriberOptions& options, Handler handler)
     : participant_(participant), options_(options), handler_(std::move(handler)) {
-  Topic& topic =
-      participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
+  topic_ =
+      &participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
   subscriber_ = participant_.get().create_subscriber(SUBSCRIBER_QOS_DEFAULT);
   if (subscriber_ == nullptr)
     throw std::runtime_error("keyframe subscriber: could not create the subscriber");
-  const DataReaderQos rqos = qos::reader_qos(*subscriber_, idl::kKeyframes.reader_profile);
-  reader_ = subscriber_->create_datareader(&topic, rqos, &listener_);
-  if (reader_ == nullptr) {
+  try {
+    create_reader();
+  } catch (...) {
     participant_.get().delete_subscriber(subscriber_);
+    throw;
+  }
+}
+
+void KeyframeSubscriber::create_reader() {
+  const DataReaderQos rqos = qos::reader_qos(*subscriber_, idl::kKeyframes.reader_profile);
+  reader_ = subscriber_->create_datareader(topic_, rqos, &listener_);
+  if (reader_ == nullptr)
     throw std::runtime_error("keyframe subscriber: could not create the data reader (profile " +
                              std::string(idl::kKeyframes.reader_profile) + ")");
-  }
+}
+
+void KeyframeSubscriber::recreate_reader() {
+  if (reader_ != nullptr && subscriber_->delete_datareader(reader_) != ReturnCode_t::RETCODE_OK)
+    throw std::runtime_error("keyframe subscriber: could not delete the data reader");
+  reader_ = nullptr;
+  create_reader();
+  const std::lock_guard lock(mutex_);
+  ++stats_.reader_recreations;
 }
 
 KeyframeSubscriber::~KeyframeSubscriber() {
@@ -54,6 +87,12 @@ bool KeyframeSubscriber::wait_for(const std::function<bool(const KeyframeSubscri
   return changed_.wait_for(lock, timeout, [&] { return done(stats()); });
 }
 
+std::uint64_t KeyframeSubscriber::distinct(std::uint32_t robot_id) const {
+  const std::lock_guard lock(mutex_);
+  const auto it = accepted_.find(robot_id);
+  return it == accepted_.end() ? 0 : it->second.size();
+}
+
 void KeyframeSubscriber::wake_waiters() {
   { const std::lock_guard lock(wait_mutex_); }  // a waiter is either before its check or asleep
   changed_.notify_all();
@@ -73,40 +112,38 @@ void KeyframeSubscriber::take_all(DataReader& reader) {
       ++stats_.ignored_own;
       continue;
     }
-    account(msg);
-    idl::KeyframeCheck check = idl::from_message(msg, options_.limits);
-    {
-      const std::lock_guard lock(mutex_);
-      if (check) {
-        ++stats_.accepted;
-      } else {
-        ++stats_.rejected;
-        ++stats_.rejected_by_reason[static_cast<std::size_t>(check.reason)];
-      }
-    }
-    if (check && handler_) handler_(*check.value, msg);
+    const idl::KeyframeCheck check = idl::from_message(msg, options_.limits);
+    if (account(msg, check) && handler_) handler_(*check.value, msg);
+    if (options_.on_sample) options_.on_sample(msg.robot_id(), distinct(msg.robot_id()));
     wake_waiters();
   }
 }
 
-void KeyframeSubscriber::account(const speleo::Keyframe& msg) {
-  const std::lock_guard lock(mutex_);
+bool KeyframeSubscriber::account(const speleo::Keyframe& msg, const idl::KeyframeCheck& check) {
+  const std::lock_guard lock(mutex_);  // one lock for the test and the insertion: readers may overlap
   ++stats_.received;
   const auto [it, first] = stats_.peers.try_emplace(msg.robot_id());
   PeerSequence& peer = it->second;
   const std::uint64_t seq = msg.sequence_number();
   ++peer.received;
-  if (first) {
-    peer.gaps += seq;  // keyframes 0 .. seq-1 never arrived
-    peer.last_sequence = seq;
-  } else if (seq > peer.last_sequence) {
-    peer.gaps += seq - peer.last_sequence - 1;
-    peer.last_sequence = seq;
-  } else {
-    ++peer.out_of_order;
+  std::set<std::uint64_t>& accepted = accepted_[msg.robot_id()];
+  if (accepted.count(seq) != 0) {
+    ++peer.duplicates;
+    ++stats_.duplicates;
+    return false;
   }
+  note_sequence(peer, seq, first);
   stats_.sequence_gaps = 0;
   for (const auto& [id, p] : stats_.peers) stats_.sequence_gaps += p.gaps;
+  if (!check) {
+    ++stats_.rejected;
+    ++stats_.rejected_by_reason[static_cast<std::size_t>(check.reason)];
+    return false;
+  }
+  accepted.insert(seq);
+  peer.distinct = accepted.size();
+  ++stats_.accepted;
+  return true;
 }
 
 }  // namespace speleo::robot_agent
