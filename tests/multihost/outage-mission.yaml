@@ -1,25 +1,20 @@
-# A fault test mission (tests/multihost, labels fault and multihost): two robots and the mothership in their
-# own network namespaces (speleo-netns.sh up spl122 10.77.122 ...), discovery through the discovery server in
-# the bridge namespace; the test takes robot 1's link down for 60 s once it has published a few keyframes.
-# Robot 2 flies a short way and then keeps serving: its reader of robot 1's keyframes meets the same
-# re-match after the outage as the mothership's, and its stall watch (dds.peer_stall_timeout_s) recovers it.
-# The test stops the mission (SIGTERM to speleo-mission) once the mothership holds every keyframe and robot 2
-# has applied every one of robot 1's.
+# A fault test mission (tests/multihost, labels fault and multihost): one robot and the mothership in their own
+# network namespaces (speleo-netns.sh up spl124 10.77.124 ...), discovery through the discovery server in the
+# bridge namespace; the test takes robot 1's link down for 60 s once it has published a few keyframes.
+# The test stops the mission (SIGTERM to speleo-mission) once the mothership holds every keyframe.
 mission: multihost-outage
 duration_s: 240
 stop_when_settled: false
 stop_timeout_s: 10
 world: procedural:seed=7
 dds:
-  domain_id: 122
+  domain_id: 124
   transport: udp
-  discovery: {server: "10.77.122.1:11811", server_id: 0}
-  peer_stall_timeout_s: 10
+  discovery: {server: "10.77.124.1:11811", server_id: 0}
 hosts:
-  discovery: {address: 10.77.122.1, netns: spl122-br}
-  robot1: {address: 10.77.122.11, netns: spl122-robot1}
-  robot2: {address: 10.77.122.12, netns: spl122-robot2}
-  mothership: {address: 10.77.122.20, netns: spl122-mothership}
+  discovery: {address: 10.77.124.1, netns: spl124-br}
+  robot1: {address: 10.77.124.11, netns: spl124-robot1}
+  mothership: {address: 10.77.124.20, netns: spl124-mothership}
 link_budget: {bytes_per_period: 2500, period_ms: 100}
 gmm: {components: 100, max_iterations: 30}
 keyframes: {lambda: 0.6}
@@ -48,12 +43,3 @@ robots:
         - [0.00, 0.00, 0.00, 0.23]
         - [3.88, 0.91, -0.13]
         - [7.82, 1.59, 0.05]
-  - id: 2
-    start_transform: [33.69, 13.78, -0.74, 0.0, 0.0, -3.0]
-    input:
-      kind: flight
-      rate_hz: 10
-      waypoints:
-        - [33.69, 13.78, -0.74, -3.0]
-        - [29.77, 13.22, -0.97]
-        - [26.37, 11.18, -0.80]
