@@ -1,6 +1,7 @@
 #include <pcl/io/pcd_io.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -34,7 +35,8 @@ struct PcdHeader {
   bool has_width = false;
   bool has_points = false;
   PcdData data = PcdData::kAscii;
-  std::uint64_t data_offset = 0;  ///< byte offset of the first body byte
+  std::uint64_t data_offset = 0;                        ///< byte offset of the first body byte
+  Eigen::Vector3f viewpoint = Eigen::Vector3f::Zero();  ///< VIEWPOINT's translation (the sensor origin)
 
   [[nodiscard]] std::uint64_t point_bytes() const {
     std::uint64_t n = 0;
@@ -128,6 +130,14 @@ PcdHeader parse_header(const std::filesystem::path& path, std::ifstream& in) {
       }
     } else if (key == "VIEWPOINT") {
       if (values.size() != 7) throw ReadError(path, "header: VIEWPOINT: expected 7 numbers");
+      for (int i = 0; i < 3; ++i) {
+        char* end = nullptr;
+        const float v = std::strtof(values[static_cast<std::size_t>(i)].c_str(), &end);
+        if (*end != '\0' || !std::isfinite(v))
+          throw ReadError(path, "header: VIEWPOINT: '" + values[static_cast<std::size_t>(i)] +
+                                    "' is not a finite number");
+        h.viewpoint[i] = v;
+      }
     } else if (key == "DATA") {
       if (values.size() != 1)
         throw ReadError(path, "header: DATA: expected ascii, binary or binary_compressed");
@@ -253,6 +263,51 @@ void check_binary_body(const std::filesystem::path& path, std::ifstream& in, con
   }
 }
 
+/// PCL's datatype code for a field of PCD type @p type ('F', 'I', 'U') and @p size bytes.
+std::uint8_t pcl_datatype(char type, unsigned size) {
+  using F = pcl::PCLPointField;
+  if (type == 'F') return size == 4 ? F::FLOAT32 : F::FLOAT64;
+  const bool s = type == 'I';
+  switch (size) {
+    case 1:
+      return s ? F::INT8 : F::UINT8;
+    case 2:
+      return s ? F::INT16 : F::UINT16;
+    case 4:
+      return s ? F::INT32 : F::UINT32;
+    default:
+      return s ? F::INT64 : F::UINT64;
+  }
+}
+
+/// The body of a DATA binary file (already checked to be long enough), read without PCL: PCL 1.13's reader
+/// crashed on fuzzed files that this header parser had accepted (a use-after-free in PCDReader::readHeader,
+/// a SEGV in PCDReader::read; docs/fuzzing.md), so binary files, the common case, no longer go through it.
+pcl::PCLPointCloud2 read_binary_body(const std::filesystem::path& path, const PcdHeader& h) {
+  pcl::PCLPointCloud2 blob;
+  std::uint32_t offset = 0;
+  for (std::size_t i = 0; i < h.fields.size(); ++i) {
+    pcl::PCLPointField f;
+    f.name = h.fields[i];
+    f.offset = offset;
+    f.datatype = pcl_datatype(h.types[i], h.sizes[i]);
+    f.count = h.counts[i];
+    blob.fields.push_back(f);
+    offset += h.sizes[i] * h.counts[i];
+  }
+  blob.width = static_cast<std::uint32_t>(h.width);
+  blob.height = static_cast<std::uint32_t>(h.height);
+  blob.point_step = offset;
+  blob.row_step = offset * blob.width;
+  blob.data.resize(static_cast<std::size_t>(h.points * h.point_bytes()));
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(h.data_offset));
+  if (!in ||
+      !in.read(reinterpret_cast<char*>(blob.data.data()), static_cast<std::streamsize>(blob.data.size())))
+    throw ReadError(path, "data: cannot read the binary body");
+  return blob;
+}
+
 }  // namespace
 
 LoadedCloud load_pcd(const std::filesystem::path& path) {
@@ -269,6 +324,12 @@ LoadedCloud load_pcd(const std::filesystem::path& path) {
   }
   in.close();
 
+  if (header.data == PcdData::kBinary) {
+    LoadedCloud out;
+    out.cloud = from_pcl_blob(read_binary_body(path, header), path);
+    out.sensor_origin = header.viewpoint;
+    return out;
+  }
   pcl::PCLPointCloud2 blob;
   Eigen::Vector4f origin = Eigen::Vector4f::Zero();
   Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();

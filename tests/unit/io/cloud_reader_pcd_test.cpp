@@ -302,3 +302,50 @@ TEST(CloudReading, ANonPositiveMaxRangeIsRefused) {
 
 }  // namespace
 }  // namespace speleo::io
+
+namespace speleo::io {
+namespace {
+
+/// Binary PCD bodies are decoded by Speleo itself (PCL 1.13's reader crashed on fuzzed input,
+/// docs/fuzzing.md); the oracle is PCL's reader on the binary_compressed twin of the same cloud (PCL still
+/// reads those): the same points, NaNs in the same places, and max_range counted from the same VIEWPOINT
+/// origin.
+TEST(PcdBinaryWithoutPcl, ReadsAsPclReadsTheCompressedTwin) {
+  test::ScratchDir dir;
+  const std::vector<test::PcdField> fields = {{"x"}, {"y"}, {"z"}, {"intensity", 4, 'U'}, {"d", 8, 'F'}};
+  test::PcdRows rows;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int i = 0; i < 15; ++i) {
+    const double f = i;
+    rows.push_back({0.5 * f - 2.0, 0.25 * f, 1.0 + 0.1 * f, 7.0 * f, -f});
+  }
+  rows[4][0] = rows[4][1] = rows[4][2] = nan;
+  const auto with_viewpoint = [](std::string text) {
+    const std::string from = "VIEWPOINT 0 0 0 1 0 0 0", to = "VIEWPOINT 1 -2 0.5 1 0 0 0";
+    text.replace(text.find(from), from.size(), to);
+    return text;
+  };
+  test::write_file(dir / "b.pcd", with_viewpoint(test::pcd_binary(fields, 5, 3, rows)));
+  test::write_file(dir / "c.pcd", with_viewpoint(test::pcd_binary_compressed(fields, 5, 3, rows)));
+  for (const double max_range : {std::numeric_limits<double>::infinity(), 4.0}) {
+    CloudReadOptions o;
+    o.max_range = max_range;
+    const sensors::OrganisedCloud b = read_cloud(dir / "b.pcd", o);
+    const sensors::OrganisedCloud c = read_cloud(dir / "c.pcd", o);
+    ASSERT_EQ(b.width, 5);
+    ASSERT_EQ(b.height, 3);
+    ASSERT_EQ(c.points.size(), b.points.size());
+    std::size_t finite = 0;
+    for (std::size_t i = 0; i < c.points.size(); ++i) {
+      ASSERT_EQ(c.points[i].allFinite(), b.points[i].allFinite()) << i << " at max_range " << max_range;
+      if (!c.points[i].allFinite()) continue;
+      ++finite;
+      EXPECT_EQ(c.points[i], b.points[i]) << i;
+    }
+    EXPECT_GT(finite, 0u);
+    if (std::isfinite(max_range)) EXPECT_LT(finite, 14u) << "max_range cut nothing";
+  }
+}
+
+}  // namespace
+}  // namespace speleo::io
