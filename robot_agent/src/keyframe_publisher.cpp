@@ -4,6 +4,7 @@
 #include "speleo/robot_agent/keyframe_publisher.hpp"
 
 #include <algorithm>
+#include <iostream>
 #include <stdexcept>
 
 #include "speleo/idl/speleoPubSubTypes.h"
@@ -37,15 +38,38 @@ KeyframePublisher::KeyframePublisher(qos::Participant& participant, const Keyfra
     throw std::runtime_error("keyframe publisher: could not create the data writer (profile " +
                              std::string(idl::kKeyframes.writer_profile) + ")");
   }
-  if (options_.pacing) {
-    pacer_ = std::make_unique<qos::LinkPacer>(*options_.pacing);  // throws on bad options
-    shaper_ = participant_.shaper();
-    if (shaper_ != nullptr) {
-      const auto& id = writer_->guid().entityId.value;
-      shaper_->shape_writer({id[0], id[1], id[2], id[3]});
+  try {
+    if (options_.pacing) {
+      pacer_ = std::make_unique<qos::LinkPacer>(*options_.pacing);  // throws on bad options
+      shaper_ = participant_.shaper();
+      if (shaper_ != nullptr) {
+        const auto& id = writer_->guid().entityId.value;
+        shaper_->shape_writer({id[0], id[1], id[2], id[3]});
+      }
     }
-    sender_ = std::thread([this] { send_loop(); });
+    if (!options_.outbox.empty()) open_outbox();  // replayed samples wait in queue_ when paced
+  } catch (...) {
+    publisher_->delete_contained_entities();
+    participant_.get().delete_publisher(publisher_);
+    throw;
   }
+  if (pacer_) sender_ = std::thread([this] { send_loop(); });
+}
+
+void KeyframePublisher::open_outbox() {
+  outbox_ = std::make_unique<KeyframeOutbox>(options_.outbox, options_.robot_id);
+  const OutboxReadReport& r = outbox_->read_report();
+  if (!r.tail_problem.empty())
+    std::cerr << "keyframe outbox " << options_.outbox.string() << ": cut off a bad tail of "
+              << r.dropped_bytes << " bytes (" << r.tail_problem << "), never published" << std::endl;
+  // A restart: what the last run published goes out again (transient-local history, so late readers get it
+  // too); receivers drop what they hold by (robot_id, sequence_number).
+  for (const speleo::Keyframe& msg : outbox_->replayed()) {
+    (void)enqueue_or_write(msg);  // a failed write is counted
+    ++replayed_;
+  }
+  if (outbox_->last_sequence()) next_sequence_ = *outbox_->last_sequence() + 1;
+  outbox_records_ = outbox_->records();
 }
 
 KeyframePublisher::~KeyframePublisher() {
@@ -68,6 +92,28 @@ bool KeyframePublisher::publish(const gmm::KeyframeGmm& kf) {
 
 bool KeyframePublisher::publish_message(const speleo::Keyframe& msg) {
   next_sequence_ = msg.sequence_number() + 1;
+  if (outbox_) {
+    std::string error;
+    if (outbox_->append(msg, error)) {
+      outbox_records_ = outbox_->records();
+    } else if (outbox_failures_++ == 0) {  // published anyway: better sent than held back; said once
+      std::cerr << "keyframe outbox: " << error << " (keyframe " << msg.sequence_number()
+                << " published without it; further failures only counted)" << std::endl;
+    }
+  }
+  return enqueue_or_write(msg);
+}
+
+const std::vector<speleo::Keyframe>& KeyframePublisher::replayed() const {
+  static const std::vector<speleo::Keyframe> none;
+  return outbox_ ? outbox_->replayed() : none;
+}
+
+void KeyframePublisher::release_replayed() {
+  if (outbox_) outbox_->release_replayed();
+}
+
+bool KeyframePublisher::enqueue_or_write(const speleo::Keyframe& msg) {
   if (!pacer_) return write_now(msg);
   {
     const std::lock_guard lock(queue_mutex_);
@@ -136,6 +182,9 @@ KeyframePublisherStats KeyframePublisher::stats() const {
   s.keyframes_published = published_;
   s.bytes_published = bytes_;
   s.write_failures = failures_;
+  s.replayed = replayed_;
+  s.outbox_records = outbox_records_;
+  s.outbox_failures = outbox_failures_;
   if (pacer_) {
     {
       const std::lock_guard lock(queue_mutex_);

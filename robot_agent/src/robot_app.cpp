@@ -154,7 +154,9 @@ RobotApp::RobotApp(RobotOptions options)
     po.pacing = qos::pacer_options(*options_.dds.link_budget);
     po.wire_cost = qos::wire_cost(*options_.dds.link_budget);
   }
+  po.outbox = options_.output_dir / "outbox.sgo";
   keyframes_out_ = std::make_unique<KeyframePublisher>(*participant_, po);
+  restore_own_keyframes();
   KeyframeSubscriberOptions so;
   so.ignore_robot_id = options_.robot_id;
   if (options_.stall_timeout_s > 0.0 && options_.baseline.method == baselines::MapMethod::kGmm) {
@@ -344,6 +346,22 @@ void RobotApp::add_keyframe(const gmm::KeyframeGmm& kf_own_frame, bool own,
                             const geometry::Pose& to_own_frame, const gmm::KeyframeGmm& kf_source_frame) {
   map_ = map_.empty() ? kf_own_frame.mixture : gmm::merge({map_, kf_own_frame.mixture});
   grid_worker_->update(kf_source_frame, to_own_frame, own);  // raytraced on the worker thread, in order
+}
+
+void RobotApp::restore_own_keyframes() {
+  // A restart: the keyframes the outbox gave back (published again by the publisher) rebuild the own map
+  // and grid as they were.
+  const std::vector<speleo::Keyframe>& back = keyframes_out_->replayed();
+  for (const speleo::Keyframe& msg : back) {
+    const idl::KeyframeCheck check = idl::from_message(msg);
+    if (!check) continue;  // it was made here; cannot happen short of a changed build
+    add_keyframe(check.value->keyframe, true, geometry::Pose(), check.value->keyframe);
+  }
+  if (!back.empty())
+    std::cout << "robot " << options_.robot_id << ": restarted with " << back.size()
+              << " keyframes from its outbox, next sequence number " << keyframes_out_->next_sequence_number()
+              << std::endl;
+  keyframes_out_->release_replayed();
 }
 
 void RobotApp::on_peer_keyframe(const idl::ReceivedKeyframe& kf) {
@@ -570,6 +588,9 @@ std::string RobotApp::stats_json() const {
       {"keyframes_published", ks.keyframes_published},
       {"bytes_published", ks.bytes_published},
       {"keyframe_write_failures", ks.write_failures},
+      {"keyframes_replayed", ks.replayed},
+      {"outbox",
+       {{"file", "outbox.sgo"}, {"records", ks.outbox_records}, {"append_failures", ks.outbox_failures}}},
       {"peer_keyframes_received", rs.received},
       {"peer_keyframes_applied", applied},
       {"peer_keyframes_rejected", rs.rejected},

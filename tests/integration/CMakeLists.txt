@@ -26,3 +26,13 @@ target_link_libraries(test_explore_mission PRIVATE speleo_test_support GTest::gt
                                                    nlohmann_json::nlohmann_json speleo_warnings)
 add_dependencies(test_explore_mission speleo-mission speleo-robot)
 gtest_discover_tests(test_explore_mission DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "integration" TIMEOUT 150)
+
+# kill -9 a robot and restart it (restart/, issue 9, labels fault and integration): a real speleo-robot killed
+# twice and restarted on its folder, a real speleo-mothership; domain 161.
+add_executable(test_robot_restart "${CMAKE_CURRENT_SOURCE_DIR}/restart/robot_restart_test.cpp")
+target_link_libraries(test_robot_restart PRIVATE speleo_test_support GTest::gtest_main speleo::robot_agent
+                                                 speleo::mothership_core nlohmann_json::nlohmann_json speleo_warnings)
+target_sources(test_robot_restart PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/child_process.cpp")
+target_include_directories(test_robot_restart PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(test_robot_restart speleo-robot speleo-mothership)
+speleo_discover_tests(test_robot_restart LABELS integration fault TIMEOUT 240)

@@ -7,10 +7,12 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -19,6 +21,7 @@
 #include "speleo/qos/event_counters.hpp"
 #include "speleo/qos/link_pacer.hpp"
 #include "speleo/qos/participant.hpp"
+#include "speleo/robot_agent/keyframe_outbox.hpp"
 
 namespace speleo::robot_agent {
 
@@ -35,6 +38,10 @@ struct KeyframePublisherOptions {
   /// and the sender thread only writes the next sample once the shaper's backlog is down to a few datagrams.
   std::optional<qos::LinkPacerOptions> pacing;
   qos::WireCost wire_cost;
+  /// When set, the durable outbox file (keyframe_outbox.hpp): every message is appended there before it is
+  /// written to DDS; at construction the records already in it are written again (a restart) and the
+  /// sequence numbers continue after the highest. Empty: no outbox.
+  std::filesystem::path outbox;
 };
 
 /// @brief Counters of a publisher (a snapshot).
@@ -46,6 +53,9 @@ struct KeyframePublisherStats {
   std::uint64_t paced_wire_bytes = 0;  ///< paced: wire cost (WireCost) of the samples released; shaped: the
                                        ///< IP bytes the shaper sent (data, repairs, heartbeats)
   bool shaped = false;                 ///< the writer's datagrams go through the participant's shaper
+  std::uint64_t replayed = 0;          ///< outbox records written again at start (counted in published too)
+  std::uint64_t outbox_records = 0;    ///< records in the outbox now
+  std::uint64_t outbox_failures = 0;   ///< appends that failed (the sample was still written to DDS)
   qos::WriterEvents events;
 };
 
@@ -54,7 +64,8 @@ struct KeyframePublisherStats {
 /// publish() is meant for one thread; stats() may be called from any.
 class KeyframePublisher {
  public:
-  /// @throws std::runtime_error when an entity cannot be created, std::invalid_argument on bad options.
+  /// @throws std::runtime_error when an entity cannot be created or the outbox cannot be opened,
+  /// std::invalid_argument on bad options.
   KeyframePublisher(qos::Participant& participant, const KeyframePublisherOptions& options);
   ~KeyframePublisher();
   KeyframePublisher(const KeyframePublisher&) = delete;
@@ -64,9 +75,15 @@ class KeyframePublisher {
   /// failure) when DDS refuses the write; the sequence number is consumed either way, so receivers see
   /// the gap. @throws std::invalid_argument when @p kf cannot be converted.
   [[nodiscard]] bool publish(const gmm::KeyframeGmm& kf);
-  /// @brief Writes a prepared message as is (robot id and sequence number are the caller's). Paced: queues
-  /// it and returns true; a failed write is then counted in stats().write_failures.
+  /// @brief Writes a prepared message as is (robot id and sequence number are the caller's), appended to the
+  /// outbox first when there is one. Paced: queues it and returns true; a failed write is then counted in
+  /// stats().write_failures.
   [[nodiscard]] bool publish_message(const speleo::Keyframe& msg);
+
+  /// The outbox records written again at construction, in order (empty without an outbox, or once
+  /// release_replayed() was called): what a restarted robot had published before.
+  [[nodiscard]] const std::vector<speleo::Keyframe>& replayed() const;
+  void release_replayed();
 
   /// The sequence number publish() will use next.
   [[nodiscard]] std::uint64_t next_sequence_number() const { return next_sequence_; }
@@ -91,6 +108,13 @@ class KeyframePublisher {
   std::atomic<std::uint64_t> bytes_{0};
   std::atomic<std::uint64_t> failures_{0};
 
+  std::unique_ptr<KeyframeOutbox> outbox_;  // touched only by the publishing thread (and the constructor)
+  std::atomic<std::uint64_t> replayed_{0};
+  std::atomic<std::uint64_t> outbox_records_{0};
+  std::atomic<std::uint64_t> outbox_failures_{0};
+
+  void open_outbox();  ///< opens options_.outbox and writes its records again
+  [[nodiscard]] bool enqueue_or_write(const speleo::Keyframe& msg);
   [[nodiscard]] bool write_now(const speleo::Keyframe& msg);
   void send_loop();
   /// Shaped: waits until the shaper holds at most a few datagrams, writes @p msg, and waits until its

@@ -13,7 +13,11 @@
 /// at 10 Hz on its own thread; status (speleo/robot_status) on change and at 1 Hz. When the input is
 /// exhausted the robot keeps serving and applying peers' keyframes; it is *settled* once every configured
 /// peer has announced that its input is done and all of that peer's published keyframes were applied here.
-/// Outputs go to the output folder (see write_outputs()).
+/// Outputs go to the output folder (see write_outputs()). Every own keyframe is first appended to
+/// DIR/outbox.sgo (keyframe_outbox.hpp); a robot restarted on the same folder (after kill -9, say) publishes
+/// what the outbox holds again, rebuilds its own map and grid from it, and numbers its next keyframes after
+/// the last one there (its input starts again from the beginning). A new mission therefore needs a new
+/// output folder, as the mothership's journal does.
 ///
 /// Stall watch (method gmm, dds.stall_timeout_s > 0, peer_stall_watch.hpp): peers' statuses and the peer
 /// samples taken feed a qos::StallDetector; about once a second the main loop asks it, and when a peer
@@ -95,6 +99,8 @@ class RobotApp {
   void process_frame(Frame& frame);
   void add_keyframe(const gmm::KeyframeGmm& kf_own_frame, bool own, const geometry::Pose& to_own_frame,
                     const gmm::KeyframeGmm& kf_source_frame);
+  /// The keyframes a restart found in the outbox into the own map and grid (keyframe_outbox.hpp).
+  void restore_own_keyframes();
   void drain_peer_keyframes();
   void on_peer_keyframe(const idl::ReceivedKeyframe& kf);
   void on_peer_status(const speleo::RobotStatus& status);

@@ -1,0 +1,226 @@
+/// @file keyframe_outbox.cpp
+/// @brief The outbox file: header check, read back with tail truncation, fdatasync'd appends.
+
+#include "speleo/robot_agent/keyframe_outbox.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include "speleo/idl/speleoPubSubTypes.h"
+
+namespace speleo::robot_agent {
+namespace {
+
+constexpr std::array<std::uint8_t, 4> kMagic = {'S', 'P', 'L', 'O'};
+constexpr std::uint32_t kVersion = 1;
+constexpr std::size_t kHeaderBytes = 16;
+constexpr std::size_t kRecordHeaderBytes = 8;
+constexpr std::uint32_t kMaxPayloadBytes = 1u << 20;  // a keyframe is < 64 KB (speleo.idl bounds)
+
+[[nodiscard]] std::array<std::uint32_t, 256> make_table() {
+  std::array<std::uint32_t, 256> t{};
+  for (std::uint32_t i = 0; i < 256; ++i) {
+    std::uint32_t c = i;
+    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+    t[i] = c;
+  }
+  return t;
+}
+
+void put_u32(std::uint8_t* p, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+[[nodiscard]] std::uint32_t get_u32(const std::uint8_t* p) {
+  std::uint32_t v = 0;
+  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
+  return v;
+}
+
+[[nodiscard]] std::string sys_error(const std::filesystem::path& path, const std::string& step) {
+  return path.string() + ": " + step + ": " + std::strerror(errno);
+}
+
+[[nodiscard]] bool write_all(int fd, const std::uint8_t* data, std::size_t n) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, data, n);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    data += w;
+    n -= static_cast<std::size_t>(w);
+  }
+  return true;
+}
+
+/// Reads up to @p n bytes at @p offset; the count read (short at the end of the file), or -1.
+[[nodiscard]] ssize_t read_at(int fd, std::uint8_t* data, std::size_t n, std::uint64_t offset) {
+  std::size_t done = 0;
+  while (done < n) {
+    const ssize_t r = ::pread(fd, data + done, n - done, static_cast<off_t>(offset + done));
+    if (r < 0) {
+      if (errno == EINTR) continue;
+      return -1;
+    }
+    if (r == 0) break;
+    done += static_cast<std::size_t>(r);
+  }
+  return static_cast<ssize_t>(done);
+}
+
+[[nodiscard]] std::vector<std::uint8_t> serialize(const speleo::Keyframe& msg) {
+  speleo::KeyframePubSubType type;
+  auto* data = const_cast<speleo::Keyframe*>(&msg);  // serialize() does not modify the sample
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type.getSerializedSizeProvider(data)());
+  if (!type.serialize(data, &payload))
+    throw std::runtime_error("keyframe outbox: cannot serialize a keyframe");
+  return {payload.data, payload.data + payload.length};
+}
+
+[[nodiscard]] bool deserialize(const std::vector<std::uint8_t>& bytes, speleo::Keyframe& msg) {
+  speleo::KeyframePubSubType type;
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(static_cast<std::uint32_t>(bytes.size()));
+  std::memcpy(payload.data, bytes.data(), bytes.size());
+  payload.length = static_cast<std::uint32_t>(bytes.size());
+  try {
+    return type.deserialize(&payload, &msg);
+  } catch (...) {  // Fast CDR throws on malformed input
+    return false;
+  }
+}
+
+}  // namespace
+
+std::uint32_t outbox_crc32(const std::uint8_t* data, std::size_t size) {
+  static const std::array<std::uint32_t, 256> table = make_table();
+  std::uint32_t c = 0xFFFFFFFFu;
+  for (std::size_t i = 0; i < size; ++i) c = table[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
+}
+
+KeyframeOutbox::KeyframeOutbox(std::filesystem::path path, std::uint32_t robot_id, bool sync)
+    : path_(std::move(path)), robot_id_(robot_id), sync_(sync) {
+  fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(sys_error(path_, "open"));
+  try {
+    read_back();
+  } catch (...) {
+    ::close(fd_);
+    throw;
+  }
+}
+
+KeyframeOutbox::~KeyframeOutbox() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void KeyframeOutbox::write_header() {
+  std::array<std::uint8_t, kHeaderBytes> header{};
+  std::copy(kMagic.begin(), kMagic.end(), header.begin());
+  put_u32(header.data() + 4, kVersion);
+  put_u32(header.data() + 8, robot_id_);
+  if (!write_all(fd_, header.data(), header.size()))
+    throw std::runtime_error(sys_error(path_, "write header"));
+  if (sync_ && ::fdatasync(fd_) != 0) throw std::runtime_error(sys_error(path_, "fdatasync"));
+  size_ = kHeaderBytes;
+  report_.good_bytes = size_;
+}
+
+void KeyframeOutbox::check_header(std::uint64_t file_size) const {
+  std::array<std::uint8_t, kHeaderBytes> header{};
+  if (file_size < kHeaderBytes ||
+      read_at(fd_, header.data(), header.size(), 0) != static_cast<ssize_t>(kHeaderBytes) ||
+      !std::equal(kMagic.begin(), kMagic.end(), header.begin()))
+    throw std::runtime_error(path_.string() + ": header: not a keyframe outbox (magic SPLO)");
+  if (get_u32(header.data() + 4) != kVersion)
+    throw std::runtime_error(path_.string() +
+                             ": header.version: " + std::to_string(get_u32(header.data() + 4)) +
+                             ", expected " + std::to_string(kVersion));
+  if (get_u32(header.data() + 8) != robot_id_)
+    throw std::runtime_error(path_.string() +
+                             ": header.robot_id: " + std::to_string(get_u32(header.data() + 8)) +
+                             ", this robot is " + std::to_string(robot_id_));
+}
+
+std::string KeyframeOutbox::read_record(std::uint64_t offset, speleo::Keyframe& msg,
+                                        std::uint64_t& length) const {
+  std::array<std::uint8_t, kRecordHeaderBytes> rh{};
+  if (read_at(fd_, rh.data(), rh.size(), offset) != static_cast<ssize_t>(kRecordHeaderBytes))
+    return "torn record header";
+  const std::uint32_t n = get_u32(rh.data());
+  if (n == 0 || n > kMaxPayloadBytes) return "record length " + std::to_string(n) + " out of range";
+  std::vector<std::uint8_t> payload(n);
+  if (read_at(fd_, payload.data(), n, offset + kRecordHeaderBytes) != static_cast<ssize_t>(n))
+    return "torn record";
+  if (outbox_crc32(payload.data(), n) != get_u32(rh.data() + 4)) return "CRC mismatch";
+  if (!deserialize(payload, msg)) return "record does not deserialize";
+  if (msg.robot_id() != robot_id_) return "record of robot " + std::to_string(msg.robot_id());
+  length = kRecordHeaderBytes + n;
+  return "";
+}
+
+void KeyframeOutbox::read_back() {
+  struct stat st {};
+  if (::fstat(fd_, &st) != 0) throw std::runtime_error(sys_error(path_, "fstat"));
+  const auto file_size = static_cast<std::uint64_t>(st.st_size);
+  if (file_size == 0) return write_header();  // new
+  check_header(file_size);
+  std::uint64_t offset = kHeaderBytes;
+  while (offset < file_size) {
+    speleo::Keyframe msg;
+    std::uint64_t length = 0;
+    report_.tail_problem = read_record(offset, msg, length);
+    if (!report_.tail_problem.empty()) break;
+    last_sequence_ =
+        last_sequence_ ? std::max(*last_sequence_, msg.sequence_number()) : msg.sequence_number();
+    replayed_.push_back(std::move(msg));
+    offset += length;
+  }
+  report_.records = replayed_.size();
+  records_ = replayed_.size();
+  report_.good_bytes = offset;
+  report_.dropped_bytes = file_size - offset;
+  size_ = offset;
+  if (report_.dropped_bytes > 0) {  // the torn tail was never handed to DDS: cut it, durably
+    if (::ftruncate(fd_, static_cast<off_t>(offset)) != 0)
+      throw std::runtime_error(sys_error(path_, "ftruncate"));
+    if (::fsync(fd_) != 0) throw std::runtime_error(sys_error(path_, "fsync"));
+  }
+}
+
+bool KeyframeOutbox::append(const speleo::Keyframe& msg, std::string& error) {
+  std::vector<std::uint8_t> record(kRecordHeaderBytes);
+  const std::vector<std::uint8_t> payload = serialize(msg);
+  put_u32(record.data(), static_cast<std::uint32_t>(payload.size()));
+  put_u32(record.data() + 4, outbox_crc32(payload.data(), payload.size()));
+  record.insert(record.end(), payload.begin(), payload.end());
+  const auto cut_back = [&](const std::string& step) {
+    error = sys_error(path_, step);
+    if (::ftruncate(fd_, static_cast<off_t>(size_)) != 0) error += "; and ftruncate failed";
+    return false;
+  };
+  if (::lseek(fd_, static_cast<off_t>(size_), SEEK_SET) < 0) return cut_back("lseek");
+  if (!write_all(fd_, record.data(), record.size())) return cut_back("write");
+  if (sync_ && ::fdatasync(fd_) != 0) return cut_back("fdatasync");
+  size_ += record.size();
+  ++records_;
+  last_sequence_ = last_sequence_ ? std::max(*last_sequence_, msg.sequence_number()) : msg.sequence_number();
+  return true;
+}
+
+std::vector<speleo::Keyframe> read_outbox(const std::filesystem::path& path, std::uint32_t robot_id,
+                                          OutboxReadReport* report) {
+  if (!std::filesystem::exists(path)) throw std::runtime_error(path.string() + ": no such outbox");
+  KeyframeOutbox outbox(path, robot_id, false);
+  if (report != nullptr) *report = outbox.read_report();
+  return outbox.replayed();
+}
+
+}  // namespace speleo::robot_agent
