@@ -212,12 +212,14 @@ TEST(LinkFault, DISABLED_SixtySecondOutageWithAPeerRobotReachesTheMothershipAndT
             << "; mothership service " << summary["service"].dump() << ", dds " << summary["dds"].dump()
             << "; robot 2: peer 1 " << p1.dump() << ", keyframe_reader_recreations "
             << r2["keyframe_reader_recreations"] << std::endl;
-  // Which watch acted, and on what (the processes' log lines).
+  // Which watch acted, and on what (the processes' log lines); every line when the test failed.
+  const bool failed = HasFailure();
+  if (failed) std::cout << "mission: " << mission->output() << std::endl;
   for (const auto& e : std::filesystem::recursive_directory_iterator(out)) {
     if (e.path().extension() != ".log") continue;
     std::istringstream lines(read_file(e.path()));
     for (std::string line; std::getline(lines, line);)
-      if (line.find("recreating the keyframe reader") != std::string::npos)
+      if (failed || line.find("recreating the keyframe reader") != std::string::npos)
         std::cout << "outage: " << e.path().parent_path().filename().string() << "/"
                   << e.path().filename().string() << ": " << line << std::endl;
   }
