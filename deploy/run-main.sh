@@ -30,6 +30,9 @@ echo "== outputs in $out: world.json, cave_top.png, frame_depth.png, frame_map.j
 # with GMM keyframes, receives the other's, and leaves stats and its final local grid.
 "$root/deploy/build.sh" speleo-robot speleo-mission
 echo "== mission: two robots in the procedural cave (deploy/missions/two-robot-cave.yaml)"
+# A fresh mission each run: the mothership replays its journal and each robot its outbox from the output
+# folder (that is how they survive a restart), so an old run's folder would be continued, not replaced.
+rm -rf "$out/mission"
 "$build/deploy/mission/speleo-mission" run "$root/deploy/missions/two-robot-cave.yaml" --output "$out/mission" \
   --duration 60
 echo "== mission outputs in $out/mission: mission.json, robots/<id>/{stats.json,grid.bin,grid_occupied.ply," \
