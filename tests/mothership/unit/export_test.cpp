@@ -196,6 +196,7 @@ TEST(OptionsTest, LoadsAndNamesBadFields) {
   fails_with("dds: {transport: tcp}\n", "dds.transport");
   fails_with("dds: {stall_timeout_s: -1}\n", "dds.stall_timeout_s");
   fails_with("exprots: {}\n", "exprots");
+  fails_with("exports: {[1, 2]: 3}\n", "exports: a key that is not a name");  // found by fuzzing
 }
 
 }  // namespace

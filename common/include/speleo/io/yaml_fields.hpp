@@ -38,6 +38,8 @@ class Fields {
   void only(const std::set<std::string>& known) const {
     if (!node_ || !node_.IsMap()) return;
     for (const auto& kv : node_) {
+      // A key that is a list or a mapping ("{[1, 2]: x}", found by fuzzing) names no field at all.
+      if (!kv.first.IsScalar()) fail("", "a key that is not a name (a list or a mapping used as a key)");
       const std::string key = kv.first.as<std::string>();
       if (!known.count(key)) fail(key, "unknown field");
     }
