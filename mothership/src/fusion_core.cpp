@@ -66,6 +66,7 @@ std::vector<OfferResult> FusionCore::offer_batch(std::span<const IncomingKeyfram
     ++c.received;
     c.bytes_received += kf.bytes;
     const auto reject = [&](const std::string& reason) {
+      refused_sequences_[kf.robot_id].insert(kf.sequence_number);  // accounted for: never fused
       ++c.rejected;
       ++c.rejected_by_reason[reason];
       result.outcome = Outcome::kRejected;
@@ -147,8 +148,14 @@ CoreSnapshot FusionCore::snapshot() const {
 
 std::uint64_t FusionCore::held_keyframes(std::uint32_t robot_id) const {
   const std::lock_guard lock(mutex_);
-  const auto it = fused_sequences_.find(robot_id);
-  return it == fused_sequences_.end() ? 0 : it->second.size();
+  const auto fused = fused_sequences_.find(robot_id);
+  const auto refused = refused_sequences_.find(robot_id);
+  std::uint64_t n = fused == fused_sequences_.end() ? 0 : fused->second.size();
+  if (refused != refused_sequences_.end()) {
+    for (const std::uint64_t seq : refused->second)
+      n += fused == fused_sequences_.end() || fused->second.count(seq) == 0 ? 1 : 0;
+  }
+  return n;
 }
 
 std::size_t FusionCore::keyframe_count() const {

@@ -93,6 +93,17 @@ std::uint64_t KeyframeSubscriber::distinct(std::uint32_t robot_id) const {
   return it == accepted_.end() ? 0 : it->second.size();
 }
 
+std::uint64_t KeyframeSubscriber::accounted(std::uint32_t robot_id) const {
+  const std::lock_guard lock(mutex_);
+  const auto a = accepted_.find(robot_id);
+  const auto r = refused_.find(robot_id);
+  std::uint64_t n = a == accepted_.end() ? 0 : a->second.size();
+  if (r != refused_.end()) {
+    for (const std::uint64_t seq : r->second) n += a == accepted_.end() || a->second.count(seq) == 0 ? 1 : 0;
+  }
+  return n;
+}
+
 void KeyframeSubscriber::wake_waiters() {
   { const std::lock_guard lock(wait_mutex_); }  // a waiter is either before its check or asleep
   changed_.notify_all();
@@ -114,7 +125,7 @@ void KeyframeSubscriber::take_all(DataReader& reader) {
     }
     const idl::KeyframeCheck check = idl::from_message(msg, options_.limits);
     if (account(msg, check) && handler_) handler_(*check.value, msg);
-    if (options_.on_sample) options_.on_sample(msg.robot_id(), distinct(msg.robot_id()));
+    if (options_.on_sample) options_.on_sample(msg.robot_id(), accounted(msg.robot_id()));
     wake_waiters();
   }
 }
@@ -136,6 +147,7 @@ bool KeyframeSubscriber::account(const speleo::Keyframe& msg, const idl::Keyfram
   stats_.sequence_gaps = 0;
   for (const auto& [id, p] : stats_.peers) stats_.sequence_gaps += p.gaps;
   if (!check) {
+    refused_[msg.robot_id()].insert(seq);  // accounted for (the stall watch), never applied
     ++stats_.rejected;
     ++stats_.rejected_by_reason[static_cast<std::size_t>(check.reason)];
     return false;

@@ -156,6 +156,11 @@ TEST(FusionCoreTest, DecisionsAndCounters) {
   EXPECT_EQ(r1.bytes_received, 4u * 900u);  // duplicates' bytes are not counted twice
   EXPECT_EQ(s.robots.at(7).rejected_by_reason.at("unknown_robot"), 1u);
   EXPECT_EQ(s.robots.at(2).rejected_by_reason.at("non_finite"), 1u);
+  // What the stall watch compares with a robot's own count: distinct sequence numbers fused or refused.
+  EXPECT_EQ(core.held_keyframes(1), 4u);  // fused 0, 1, 5; refused 3
+  EXPECT_EQ(core.held_keyframes(7), 1u);  // refused 0 (unknown robot)
+  EXPECT_EQ(core.held_keyframes(2), 1u);  // 0 refused, then fused: once
+  EXPECT_EQ(core.held_keyframes(3), 0u);
 }
 
 TEST(FusionCoreTest, MovesKeyframesIntoTheMissionFrame) {

@@ -94,7 +94,9 @@ class FusionCore {
 
   [[nodiscard]] CoreSnapshot snapshot() const;
   [[nodiscard]] std::size_t keyframe_count() const;
-  /// Distinct keyframes of @p robot_id held (journalled and fused, replayed ones included).
+  /// Distinct keyframes of @p robot_id accounted for: journalled and fused (replayed ones included), or
+  /// refused for good (invalid, unknown robot, sequence going back) — so that a robot that once sent a bad
+  /// keyframe does not look forever behind its own count to the stall watch.
   [[nodiscard]] std::uint64_t held_keyframes(std::uint32_t robot_id) const;
   [[nodiscard]] std::size_t component_count() const;
   [[nodiscard]] std::size_t memory_bytes() const;
@@ -115,6 +117,7 @@ class FusionCore {
   std::unique_ptr<Journal> journal_;
   std::map<std::uint32_t, RobotCounters> robots_;
   std::map<std::uint32_t, std::set<std::uint64_t>> fused_sequences_;
+  std::map<std::uint32_t, std::set<std::uint64_t>> refused_sequences_;
 };
 
 /// @p kf moved from robot @p robot's map frame into the mission frame.

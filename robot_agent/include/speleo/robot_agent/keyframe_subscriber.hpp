@@ -102,6 +102,9 @@ class KeyframeSubscriber {
   void create_reader();  ///< reader_ on subscriber_, topic_, listener_; throws when refused
   void take_all(eprosima::fastdds::dds::DataReader& reader);
   [[nodiscard]] std::uint64_t distinct(std::uint32_t robot_id) const;
+  /// Distinct sequence numbers of @p robot_id accepted or refused (what the stall watch compares with the
+  /// peer's own count: a peer that once sent a bad keyframe must not look forever behind).
+  [[nodiscard]] std::uint64_t accounted(std::uint32_t robot_id) const;
   /// Counts one peer sample (validated as @p valid); returns whether it is new and valid (to be handed on).
   [[nodiscard]] bool account(const speleo::Keyframe& msg, const idl::KeyframeCheck& check);
   void wake_waiters();
@@ -112,6 +115,7 @@ class KeyframeSubscriber {
   mutable std::mutex mutex_;
   KeyframeSubscriberStats stats_;
   std::map<std::uint32_t, std::set<std::uint64_t>> accepted_;  ///< per robot: sequence numbers accepted
+  std::map<std::uint32_t, std::set<std::uint64_t>> refused_;   ///< per robot: refused by validation
   mutable std::mutex wait_mutex_;
   mutable std::condition_variable changed_;
   Listener listener_{*this};  // declared before the entities: it must outlive the reader
