@@ -163,7 +163,7 @@ RobotApp::RobotApp(RobotOptions options)
     qos::StallOptions stall;
     stall.timeout =
         std::chrono::milliseconds(std::max<std::int64_t>(1, std::llround(options_.stall_timeout_s * 1e3)));
-    stall_watch_ = std::make_unique<PeerStallWatch>(stall);
+    stall_watch_ = std::make_unique<qos::StallWatch>(stall, "peer");
     // A robot that is no peer never has a status in the watch, so it is never stalled.
     so.on_sample = [this](std::uint32_t id, std::uint64_t distinct) {
       stall_watch_->on_samples(id, distinct, Clock::now());

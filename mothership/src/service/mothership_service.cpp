@@ -260,7 +260,7 @@ MothershipService::MothershipService(const MothershipOptions& options)
   if (options_.method == baselines::MapMethod::kGmm && options_.dds.stall_timeout_s > 0.0) {
     qos::StallOptions so;
     so.timeout = std::chrono::milliseconds(static_cast<std::int64_t>(options_.dds.stall_timeout_s * 1000.0));
-    stall_.emplace(so);
+    stall_.emplace(so, "robot");
   }
   const ReplayReport r = core_.replay_report();
   std::cerr << "speleo-mothership: journal " << (options_.output_dir / "journal.sgj").string()
@@ -319,27 +319,16 @@ void MothershipService::fusion_loop() {
 }
 
 void MothershipService::on_robot_status(std::uint32_t robot_id, std::uint64_t keyframes_published) {
-  if (!stall_) return;
-  const std::lock_guard lock(stall_mutex_);
-  stall_->on_status(robot_id, keyframes_published, std::chrono::steady_clock::now());
+  if (stall_) stall_->on_status(robot_id, keyframes_published, std::chrono::steady_clock::now());
 }
 
 void MothershipService::watch_for_stalls() {
   if (!stall_) return;
-  const auto now = std::chrono::steady_clock::now();
-  std::vector<std::uint32_t> stalled;
-  std::ostringstream why;
-  {
-    const std::lock_guard lock(stall_mutex_);
-    stalled = stall_->stalled(now);
-    if (stalled.empty()) return;
-    for (const std::uint32_t id : stalled) {
-      const qos::StallDetector::Source& s = stall_->sources().at(id);
-      why << " robot " << id << " (reports " << s.published << " published, " << s.held << " held)";
-    }
-    stall_->reset(now);
-  }
-  std::cerr << "speleo-mothership: no keyframe for " << options_.dds.stall_timeout_s << " s from" << why.str()
+  // Backs off when recreations follow each other (qos/stall_watch.hpp): each one makes every robot serve
+  // its whole history again over its link budget.
+  const std::optional<std::string> why = stall_->take_stalled(std::chrono::steady_clock::now());
+  if (!why) return;
+  std::cerr << "speleo-mothership: no keyframe for " << options_.dds.stall_timeout_s << " s from " << *why
             << ": recreating the keyframe reader" << std::endl;
   dds_->recreate_keyframe_reader();
   const std::lock_guard lock(mutex_);
@@ -352,7 +341,6 @@ void MothershipService::on_keyframes(const std::vector<IncomingKeyframe>& batch)
     std::set<std::uint32_t> robots;
     for (const IncomingKeyframe& kf : batch) robots.insert(kf.robot_id);
     const auto now = std::chrono::steady_clock::now();
-    const std::lock_guard lock(stall_mutex_);
     for (const std::uint32_t id : robots) stall_->on_samples(id, core_.held_keyframes(id), now);
   }
   {

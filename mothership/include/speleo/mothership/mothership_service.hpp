@@ -42,7 +42,7 @@
 #include "speleo/mothership/exporter.hpp"
 #include "speleo/mothership/fusion_core.hpp"
 #include "speleo/mothership/mothership_options.hpp"
-#include "speleo/qos/stall_detector.hpp"
+#include "speleo/qos/stall_watch.hpp"
 
 namespace speleo::mothership {
 
@@ -125,8 +125,7 @@ class MothershipService {
   std::condition_variable fusion_wake_;
   bool keyframes_pending_ = false;
   bool fusion_stop_ = false;
-  std::mutex stall_mutex_;
-  std::optional<qos::StallDetector> stall_;  ///< method gmm with dds.stall_timeout_s > 0
+  std::optional<qos::StallWatch> stall_;  ///< method gmm with dds.stall_timeout_s > 0 (thread-safe)
 
   std::unique_ptr<Dds> dds_;
   std::thread product_thread_;

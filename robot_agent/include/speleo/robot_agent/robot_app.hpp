@@ -19,7 +19,7 @@
 /// the last one there (its input starts again from the beginning). A new mission therefore needs a new
 /// output folder, as the mothership's journal does.
 ///
-/// Stall watch (method gmm, dds.stall_timeout_s > 0, peer_stall_watch.hpp): peers' statuses and the peer
+/// Stall watch (method gmm, dds.stall_timeout_s > 0, qos/stall_watch.hpp): peers' statuses and the peer
 /// samples taken feed a qos::StallDetector; about once a second the main loop asks it, and when a peer
 /// reports more keyframes than this robot took from it and none came for the timeout while its status is
 /// fresh, the keyframe reader is recreated (a log line names the peer; stats.json
@@ -43,6 +43,7 @@
 #include "speleo/idl/speleoPubSubTypes.h"
 #include "speleo/occupancy/occupancy_grid.hpp"
 #include "speleo/qos/participant.hpp"
+#include "speleo/qos/stall_watch.hpp"
 #include "speleo/qos/topic_endpoints.hpp"
 #include "speleo/robot_agent/baseline_agent.hpp"
 #include "speleo/robot_agent/explorer_loop.hpp"
@@ -52,7 +53,6 @@
 #include "speleo/robot_agent/keyframe_subscriber.hpp"
 #include "speleo/robot_agent/motion_timeline.hpp"
 #include "speleo/robot_agent/peer_monitor.hpp"
-#include "speleo/robot_agent/peer_stall_watch.hpp"
 #include "speleo/robot_agent/robot_options.hpp"
 #include "speleo/sensors/keyframe_selector.hpp"
 
@@ -161,7 +161,7 @@ class RobotApp {
   std::atomic<bool> peer_change_pending_{false};  ///< a peer was lost, left or came back: write stats.json
   std::atomic<std::uint64_t> status_published_{0};
   /// Fed from DDS threads, asked by the main thread (thread-safe itself); null when the watch is off.
-  std::unique_ptr<PeerStallWatch> stall_watch_;
+  std::unique_ptr<qos::StallWatch> stall_watch_;
 
   // DDS entities, in creation order (destroyed in reverse).
   std::unique_ptr<qos::Participant> participant_;

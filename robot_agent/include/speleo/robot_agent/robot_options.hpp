@@ -128,7 +128,7 @@ struct RobotOptions {
   qos::ParticipantOptions dds;  ///< domain, transport, link budget (name is set from the robot id)
   /// `dds.stall_timeout_s`, method gmm: the peer keyframe reader is recreated when a peer's status reports
   /// more keyframes than this robot took from it and none came for this long while that status is fresh
-  /// (peer_stall_watch.hpp, qos/stall_detector.hpp say why); 0 turns the watch off.
+  /// (qos/stall_watch.hpp, qos/stall_detector.hpp say why); 0 turns the watch off.
   double stall_timeout_s = 10.0;
   double odometry_rate_hz = 10.0;
   planning::PlannerConfig planner;   ///< `planner` section (explore input only)

@@ -1,10 +1,10 @@
 #pragma once
-/// @file peer_stall_watch.hpp
-/// @brief A robot's watch over its peer keyframe reader (issue 9, a link outage): a qos::StallDetector fed
-/// from two threads — peers' statuses (keyframes_published) and accepted peer samples, both on DDS threads —
-/// and checked from the robot's main loop, which recreates the KeyframeSubscriber's reader when a peer is
-/// stalled. qos/stall_detector.hpp tells the Fast DDS 2.9 story (the asymmetric re-match after an outage
-/// longer than the discovery-server lease); the robot meets it as the mothership does, for each peer.
+/// @file stall_watch.hpp
+/// @brief A watch over a keyframe reader (issue 9, a link outage), for the mothership (over every robot) and
+/// for each robot (over its peers): a StallDetector fed from DDS threads — the sources' statuses
+/// (keyframes_published) and the samples taken — and checked from the owner's loop, which recreates its
+/// reader when a source is stalled. qos/stall_detector.hpp tells the Fast DDS 2.9 story (the asymmetric
+/// re-match after an outage longer than the discovery-server lease).
 ///
 /// Backing off: a recreated reader is served every writer's whole transient-local history again, through
 /// the writer's link budget and behind whatever that writer sends its other readers first (the mothership's
@@ -23,19 +23,20 @@
 
 #include "speleo/qos/stall_detector.hpp"
 
-namespace speleo::robot_agent {
+namespace speleo::qos {
 
-/// @brief Thread-safe StallDetector with the robot's wording. Every method may be called from any thread.
-class PeerStallWatch {
+/// @brief Thread-safe StallDetector with back-off. Every method may be called from any thread.
+class StallWatch {
  public:
   using Clock = qos::StallDetector::Clock;
 
+  /// @p noun names a source in take_stalled()'s answer ("peer", "robot").
   /// @throws std::invalid_argument unless options' durations are > 0.
-  explicit PeerStallWatch(qos::StallOptions options);
+  explicit StallWatch(qos::StallOptions options, std::string noun = "peer");
 
-  /// A peer's status said it published @p published keyframes.
+  /// A source's status said it published @p published keyframes.
   void on_status(std::uint32_t peer, std::uint64_t published, Clock::time_point now);
-  /// A sample of @p peer was taken (a duplicate too); @p held = distinct keyframes taken from it.
+  /// A sample of @p peer was taken (a duplicate too); @p held = distinct keyframes accounted for from it.
   void on_samples(std::uint32_t peer, std::uint64_t held, Clock::time_point now);
   /// When a peer is stalled at @p now (and the back-off since the last recreation is over): the wait of
   /// every peer starts again (the caller recreates the reader) and the answer names each stalled peer
@@ -46,10 +47,11 @@ class PeerStallWatch {
   [[nodiscard]] bool any_behind() const;
 
   std::mutex mutex_;
+  std::string noun_;
   std::chrono::milliseconds timeout_;
   qos::StallDetector detector_;
   int in_a_row_ = 0;                 ///< recreations since no peer was last behind
   Clock::time_point quiet_until_{};  ///< no recreation before this (the back-off)
 };
 
-}  // namespace speleo::robot_agent
+}  // namespace speleo::qos

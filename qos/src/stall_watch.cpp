@@ -1,38 +1,40 @@
-/// @file peer_stall_watch.cpp
-/// @brief PeerStallWatch: a StallDetector behind a mutex.
+/// @file stall_watch.cpp
+/// @brief StallWatch: a StallDetector behind a mutex, with back-off.
 
-#include "speleo/robot_agent/peer_stall_watch.hpp"
+#include "speleo/qos/stall_watch.hpp"
 
 #include <algorithm>
 #include <sstream>
+#include <utility>
 #include <vector>
 
-namespace speleo::robot_agent {
+namespace speleo::qos {
 
 namespace {
 constexpr int kMaxBackoffDoublings = 2;  // at most 4 x the timeout between recreations
 }  // namespace
 
-PeerStallWatch::PeerStallWatch(qos::StallOptions options) : timeout_(options.timeout), detector_(options) {}
+StallWatch::StallWatch(qos::StallOptions options, std::string noun)
+    : noun_(std::move(noun)), timeout_(options.timeout), detector_(options) {}
 
-bool PeerStallWatch::any_behind() const {
+bool StallWatch::any_behind() const {
   for (const auto& [id, s] : detector_.sources()) {
     if (s.has_status && s.published > s.held) return true;
   }
   return false;
 }
 
-void PeerStallWatch::on_status(std::uint32_t peer, std::uint64_t published, Clock::time_point now) {
+void StallWatch::on_status(std::uint32_t peer, std::uint64_t published, Clock::time_point now) {
   const std::lock_guard lock(mutex_);
   detector_.on_status(peer, published, now);
 }
 
-void PeerStallWatch::on_samples(std::uint32_t peer, std::uint64_t held, Clock::time_point now) {
+void StallWatch::on_samples(std::uint32_t peer, std::uint64_t held, Clock::time_point now) {
   const std::lock_guard lock(mutex_);
   detector_.on_samples(peer, held, now);
 }
 
-std::optional<std::string> PeerStallWatch::take_stalled(Clock::time_point now) {
+std::optional<std::string> StallWatch::take_stalled(Clock::time_point now) {
   const std::lock_guard lock(mutex_);
   if (!any_behind()) {  // every peer caught up: the back-off is over
     in_a_row_ = 0;
@@ -44,7 +46,7 @@ std::optional<std::string> PeerStallWatch::take_stalled(Clock::time_point now) {
   std::ostringstream why;
   for (const std::uint32_t id : stalled) {
     const qos::StallDetector::Source& s = detector_.sources().at(id);
-    why << (id == stalled.front() ? "" : ", ") << "peer " << id << " (reports " << s.published
+    why << (id == stalled.front() ? "" : ", ") << noun_ << " " << id << " (reports " << s.published
         << " published, " << s.held << " held)";
   }
   detector_.reset(now);
@@ -53,4 +55,4 @@ std::optional<std::string> PeerStallWatch::take_stalled(Clock::time_point now) {
   return why.str();
 }
 
-}  // namespace speleo::robot_agent
+}  // namespace speleo::qos

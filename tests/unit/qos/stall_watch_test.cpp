@@ -1,18 +1,18 @@
-/// @file peer_stall_watch_test.cpp
-/// @brief PeerStallWatch: the StallDetector's verdicts named per peer, the wait restarted after each, and
+/// @file stall_watch_test.cpp
+/// @brief StallWatch: the StallDetector's verdicts named per peer, the wait restarted after each, and
 /// recreations in a row backing off (timeout x 2, x 4, then x 4 again) until no peer is behind.
 
-#include "speleo/robot_agent/peer_stall_watch.hpp"
+#include "speleo/qos/stall_watch.hpp"
 
 #include <gtest/gtest.h>
 
 #include <optional>
 
-namespace speleo::robot_agent {
+namespace speleo::qos {
 namespace {
 
 using std::chrono::milliseconds;
-using Clock = PeerStallWatch::Clock;
+using Clock = StallWatch::Clock;
 
 [[nodiscard]] qos::StallOptions options() {
   qos::StallOptions o;
@@ -21,8 +21,8 @@ using Clock = PeerStallWatch::Clock;
   return o;
 }
 
-TEST(PeerStallWatch, APeerBehindWithAFreshStatusAndNoSampleForTheTimeoutIsNamedOnce) {
-  PeerStallWatch watch(options());
+TEST(StallWatch, APeerBehindWithAFreshStatusAndNoSampleForTheTimeoutIsNamedOnce) {
+  StallWatch watch(options());
   const Clock::time_point t0{};
   watch.on_samples(2, 5, t0);
   watch.on_samples(3, 4, t0);
@@ -38,8 +38,8 @@ TEST(PeerStallWatch, APeerBehindWithAFreshStatusAndNoSampleForTheTimeoutIsNamedO
   EXPECT_FALSE(watch.take_stalled(t0 + milliseconds(10'500)));
 }
 
-TEST(PeerStallWatch, APeerWhoseStatusIsStaleIsNotStalledItsLinkIsDown) {
-  PeerStallWatch watch(options());
+TEST(StallWatch, APeerWhoseStatusIsStaleIsNotStalledItsLinkIsDown) {
+  StallWatch watch(options());
   const Clock::time_point t0{};
   watch.on_samples(2, 5, t0);
   watch.on_status(2, 9, t0);
@@ -56,7 +56,7 @@ TEST(PeerStallWatch, APeerWhoseStatusIsStaleIsNotStalledItsLinkIsDown) {
 }
 
 /// The first instant in [from, to) (1 s statuses, 100 ms checks) at which the watch names a stalled peer.
-[[nodiscard]] std::optional<int> first_stall_ms(PeerStallWatch& watch, int from, int to, std::uint64_t held) {
+[[nodiscard]] std::optional<int> first_stall_ms(StallWatch& watch, int from, int to, std::uint64_t held) {
   for (int ms = from; ms < to; ms += 100) {
     if (ms % 1000 == 0) watch.on_status(2, held + 5, Clock::time_point{} + milliseconds(ms));
     if (watch.take_stalled(Clock::time_point{} + milliseconds(ms))) return ms;
@@ -64,8 +64,8 @@ TEST(PeerStallWatch, APeerWhoseStatusIsStaleIsNotStalledItsLinkIsDown) {
   return std::nullopt;
 }
 
-TEST(PeerStallWatch, RecreationsInARowWaitTwiceThenFourTimesTheTimeoutUntilThePeerCatchesUp) {
-  PeerStallWatch watch(options());
+TEST(StallWatch, RecreationsInARowWaitTwiceThenFourTimesTheTimeoutUntilThePeerCatchesUp) {
+  StallWatch watch(options());
   watch.on_samples(2, 5, Clock::time_point{});
   EXPECT_EQ(first_stall_ms(watch, 0, 200'000, 5), 10'000);
   EXPECT_EQ(first_stall_ms(watch, 10'100, 200'000, 5), 30'000);   // + 2 x 10 s
@@ -78,8 +78,8 @@ TEST(PeerStallWatch, RecreationsInARowWaitTwiceThenFourTimesTheTimeoutUntilThePe
   EXPECT_EQ(first_stall_ms(watch, 112'000, 200'000, 10), 122'000);
 }
 
-TEST(PeerStallWatch, PeersAllHeldAreNeverStalled) {
-  PeerStallWatch watch(options());
+TEST(StallWatch, PeersAllHeldAreNeverStalled) {
+  StallWatch watch(options());
   const Clock::time_point t0{};
   watch.on_samples(2, 9, t0);
   for (int s = 0; s <= 60; ++s) watch.on_status(2, 9, t0 + milliseconds(1000 * s));
@@ -87,4 +87,4 @@ TEST(PeerStallWatch, PeersAllHeldAreNeverStalled) {
 }
 
 }  // namespace
-}  // namespace speleo::robot_agent
+}  // namespace speleo::qos
