@@ -153,8 +153,11 @@ TEST(LinkFault, SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
 // 36, while the new readers did get robot 2's whole history again (11 duplicates); robot 2 applied 20 of
 // robot 1's 36. Run alone it passed, but the mothership needed 5 recreations (50 s): a recreated reader is
 // often not served either, so robot 1 probably does not learn of it for a while (EDP through the server
-// after the same outage). Next: log robot 1's keyframe writer's on_publication_matched (does it match the
-// new reader GUIDs, and when?) and capture the EDP traffic after link-up (tcpdump in spl123-br). Run it with
+// after the same outage). With the watches' back-off (qos/stall_watch.hpp) it passed alone in 130 s with 2
+// mothership recreations, and in 98-147 s in four runs of the robots' back-off: enable it once it is
+// reliably well inside its 120 s drain. Next: log robot 1's keyframe writer's on_publication_matched (does it
+// match the new reader GUIDs, and when?) and capture the EDP traffic after link-up (tcpdump in spl123-br).
+// Run it with
 //   build/tests/multihost/test_multihost_fault --gtest_also_run_disabled_tests --gtest_filter='*Peer*'
 // A 60 s outage is longer than every discovery lease (3 s): the server drops the robot and tells the
 // mothership and robot 2, which drop robot 1's writer, but nobody can tell robot 1, which keeps its old
