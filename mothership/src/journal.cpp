@@ -13,6 +13,7 @@
 
 #include "speleo/gmm/wire_size.hpp"
 #include "speleo/io/atomic_file.hpp"
+#include "speleo/io/crc32.hpp"
 
 namespace speleo::mothership {
 namespace {
@@ -24,19 +25,6 @@ constexpr std::size_t kRecordHeaderBytes = 8;
 constexpr std::size_t kPayloadFixedBytes = 4 + 8 + 8 + 8;
 
 /// Slicing-by-8 tables: t[0] is the byte-wise table, t[k][i] the CRC of byte i followed by k zero bytes.
-[[nodiscard]] std::array<std::array<std::uint32_t, 256>, 8> make_tables() {
-  std::array<std::array<std::uint32_t, 256>, 8> t{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    t[0][i] = c;
-  }
-  for (std::size_t k = 1; k < 8; ++k) {
-    for (std::size_t i = 0; i < 256; ++i) t[k][i] = (t[k - 1][i] >> 8) ^ t[0][t[k - 1][i] & 0xFFu];
-  }
-  return t;
-}
-
 void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
 }
@@ -67,21 +55,6 @@ bool write_all(int fd, const std::uint8_t* data, std::size_t n) {
 }
 
 }  // namespace
-
-std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
-  static const std::array<std::array<std::uint32_t, 256>, 8> t = make_tables();
-  std::uint32_t c = 0xFFFFFFFFu;
-  const std::uint8_t* p = bytes.data();
-  std::size_t n = bytes.size();
-  for (; n >= 8; n -= 8, p += 8) {  // eight bytes per step (the records are ~4 kB)
-    const std::uint32_t lo = c ^ static_cast<std::uint32_t>(get_le(p, 4));
-    const auto hi = static_cast<std::uint32_t>(get_le(p + 4, 4));
-    c = t[7][lo & 0xFFu] ^ t[6][(lo >> 8) & 0xFFu] ^ t[5][(lo >> 16) & 0xFFu] ^ t[4][lo >> 24] ^
-        t[3][hi & 0xFFu] ^ t[2][(hi >> 8) & 0xFFu] ^ t[1][(hi >> 16) & 0xFFu] ^ t[0][hi >> 24];
-  }
-  for (; n > 0; --n, ++p) c = t[0][(c ^ *p) & 0xFFu] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
-}
 
 std::vector<std::uint8_t> encode_record_payload(const JournalRecord& r) {
   return encode_record_payload(r, gmm::encode_paper(r.keyframe));
@@ -140,7 +113,7 @@ Journal::Journal(const std::filesystem::path& path, bool sync, const Replay& rep
       break;
     }
     const std::span<const std::uint8_t> payload(data + at + kRecordHeaderBytes, len);
-    if (crc32(payload) != crc) {
+    if (io::crc32(payload) != crc) {
       report_.tail_problem = where + ": CRC mismatch";
       break;
     }
@@ -195,7 +168,7 @@ bool Journal::append_batch(std::span<const std::vector<std::uint8_t>> payloads, 
   out.reserve(total);
   for (const auto& p : payloads) {
     put_u32(out, static_cast<std::uint32_t>(p.size()));
-    put_u32(out, crc32(p));
+    put_u32(out, io::crc32(p));
     out.insert(out.end(), p.begin(), p.end());
   }
   const auto cut_back = [&](const char* step) {

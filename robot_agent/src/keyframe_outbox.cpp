@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "speleo/idl/speleoPubSubTypes.h"
+#include "speleo/io/crc32.hpp"
 
 namespace speleo::robot_agent {
 namespace {
@@ -23,16 +24,6 @@ constexpr std::uint32_t kVersion = 1;
 constexpr std::size_t kHeaderBytes = 16;
 constexpr std::size_t kRecordHeaderBytes = 8;
 constexpr std::uint32_t kMaxPayloadBytes = 1u << 20;  // a keyframe is < 64 KB (speleo.idl bounds)
-
-[[nodiscard]] std::array<std::uint32_t, 256> make_table() {
-  std::array<std::uint32_t, 256> t{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t c = i;
-    for (int k = 0; k < 8; ++k) c = (c & 1u) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-    t[i] = c;
-  }
-  return t;
-}
 
 void put_u32(std::uint8_t* p, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
@@ -98,13 +89,6 @@ void put_u32(std::uint8_t* p, std::uint32_t v) {
 
 }  // namespace
 
-std::uint32_t outbox_crc32(const std::uint8_t* data, std::size_t size) {
-  static const std::array<std::uint32_t, 256> table = make_table();
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < size; ++i) c = table[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
-}
-
 KeyframeOutbox::KeyframeOutbox(std::filesystem::path path, std::uint32_t robot_id, bool sync)
     : path_(std::move(path)), robot_id_(robot_id), sync_(sync) {
   fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -159,7 +143,8 @@ std::string KeyframeOutbox::read_record(std::uint64_t offset, speleo::Keyframe& 
   std::vector<std::uint8_t> payload(n);
   if (read_at(fd_, payload.data(), n, offset + kRecordHeaderBytes) != static_cast<ssize_t>(n))
     return "torn record";
-  if (outbox_crc32(payload.data(), n) != get_u32(rh.data() + 4)) return "CRC mismatch";
+  if (io::crc32({payload.data(), static_cast<std::size_t>(n)}) != get_u32(rh.data() + 4))
+    return "CRC mismatch";
   if (!deserialize(payload, msg)) return "record does not deserialize";
   if (msg.robot_id() != robot_id_) return "record of robot " + std::to_string(msg.robot_id());
   length = kRecordHeaderBytes + n;
@@ -199,7 +184,7 @@ bool KeyframeOutbox::append(const speleo::Keyframe& msg, std::string& error) {
   std::vector<std::uint8_t> record(kRecordHeaderBytes);
   const std::vector<std::uint8_t> payload = serialize(msg);
   put_u32(record.data(), static_cast<std::uint32_t>(payload.size()));
-  put_u32(record.data() + 4, outbox_crc32(payload.data(), payload.size()));
+  put_u32(record.data() + 4, io::crc32(payload));
   record.insert(record.end(), payload.begin(), payload.end());
   const auto cut_back = [&](const std::string& step) {
     error = sys_error(path_, step);

@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 
+#include "speleo/io/crc32.hpp"
 #include "speleo/mothership/fusion_core.hpp"
 #include "speleo/mothership/journal.hpp"
 #include "test_env.hpp"
@@ -33,7 +34,7 @@ gmm::KeyframeGmm keyframe(std::uint64_t seed, int k = 20) {
 
 TEST(Crc32Test, StandardCheckValue) {
   const std::string s = "123456789";
-  EXPECT_EQ(crc32({reinterpret_cast<const std::uint8_t*>(s.data()), s.size()}), 0xCBF43926u);
+  EXPECT_EQ(io::crc32({reinterpret_cast<const std::uint8_t*>(s.data()), s.size()}), 0xCBF43926u);
 }
 
 std::vector<JournalRecord> write_records(const std::filesystem::path& path, int n) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "speleo/idl/keyframe_message.hpp"
+#include "speleo/io/crc32.hpp"
 #include "test_env.hpp"
 
 namespace speleo::robot_agent {
@@ -156,7 +157,7 @@ TEST(KeyframeOutbox, AnotherRobotsOutboxOrAnotherFileIsRefusedNamingIt) {
 
 TEST(KeyframeOutbox, Crc32IsZlibs) {
   const std::string s = "123456789";
-  EXPECT_EQ(outbox_crc32(reinterpret_cast<const std::uint8_t*>(s.data()), s.size()), 0xCBF43926u);
+  EXPECT_EQ(io::crc32({reinterpret_cast<const std::uint8_t*>(s.data()), s.size()}), 0xCBF43926u);
 }
 
 }  // namespace

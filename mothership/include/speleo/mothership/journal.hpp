@@ -27,9 +27,6 @@
 
 namespace speleo::mothership {
 
-/// CRC-32 (reflected polynomial 0xEDB88320, initial and final xor 0xFFFFFFFF), as zlib's crc32.
-[[nodiscard]] std::uint32_t crc32(std::span<const std::uint8_t> bytes);
-
 /// @brief One journal record.
 struct JournalRecord {
   std::uint32_t robot_id = 0;

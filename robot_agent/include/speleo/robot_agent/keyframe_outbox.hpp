@@ -84,9 +84,6 @@ class KeyframeOutbox {
   OutboxReadReport report_;
 };
 
-/// CRC-32 (reflected polynomial 0xEDB88320, initial and final xor 0xFFFFFFFF), as zlib's crc32.
-[[nodiscard]] std::uint32_t outbox_crc32(const std::uint8_t* data, std::size_t size);
-
 /// The good records of the outbox at @p path, in order (tests, tools). Opens it as a robot would: a torn
 /// tail is cut off, so call it only when no robot writes the file. @throws std::runtime_error as the
 /// constructor does, and when the file does not exist.
