@@ -14,6 +14,7 @@
 #include "speleo/gmm/wire_size.hpp"
 #include "speleo/io/atomic_file.hpp"
 #include "speleo/io/crc32.hpp"
+#include "speleo/io/posix_file.hpp"
 
 namespace speleo::mothership {
 namespace {
@@ -37,22 +38,8 @@ void put_u64(std::vector<std::uint8_t>& out, std::uint64_t v) {
   return v;
 }
 
-[[nodiscard]] std::string sys_error(const std::filesystem::path& path, const std::string& step) {
-  return path.string() + ": " + step + ": " + std::strerror(errno);
-}
-
-bool write_all(int fd, const std::uint8_t* data, std::size_t n) {
-  while (n > 0) {
-    const ssize_t w = ::write(fd, data, n);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    data += w;
-    n -= static_cast<std::size_t>(w);
-  }
-  return true;
-}
+using io::sys_error;
+using io::write_all;
 
 }  // namespace
 

@@ -15,6 +15,7 @@
 
 #include "speleo/idl/speleoPubSubTypes.h"
 #include "speleo/io/crc32.hpp"
+#include "speleo/io/posix_file.hpp"
 
 namespace speleo::robot_agent {
 namespace {
@@ -34,22 +35,8 @@ void put_u32(std::uint8_t* p, std::uint32_t v) {
   return v;
 }
 
-[[nodiscard]] std::string sys_error(const std::filesystem::path& path, const std::string& step) {
-  return path.string() + ": " + step + ": " + std::strerror(errno);
-}
-
-[[nodiscard]] bool write_all(int fd, const std::uint8_t* data, std::size_t n) {
-  while (n > 0) {
-    const ssize_t w = ::write(fd, data, n);
-    if (w < 0) {
-      if (errno == EINTR) continue;
-      return false;
-    }
-    data += w;
-    n -= static_cast<std::size_t>(w);
-  }
-  return true;
-}
+using io::sys_error;
+using io::write_all;
 
 /// Reads up to @p n bytes at @p offset; the count read (short at the end of the file), or -1.
 [[nodiscard]] ssize_t read_at(int fd, std::uint8_t* data, std::size_t n, std::uint64_t offset) {
