@@ -45,6 +45,12 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("--link-bps", mission.link_bits_per_second, "--mission: link bit rate")
       ->needs(mission_opt);
   evaluate_cmd
+      ->add_option("--om-insert-min-resolution", mission.om_insert_min_resolution,
+                   "--mission: OM's trees by insertPointCloud at resolutions >= this (finer: rebuilt from "
+                   "the change sets)")
+      ->needs(mission_opt)
+      ->check(CLI::PositiveNumber);
+  evaluate_cmd
       ->add_option("--products", mission.products,
                    "--mission: write the relay's offered load per method and resolution into this folder")
       ->needs(mission_opt);

@@ -7,6 +7,7 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -80,6 +81,13 @@ geometry::Pose pose_of(const std::array<double, 6>& t) {
   return geometry::Pose::from_xyz_rpy(t[0], t[1], t[2], t[3], t[4], t[5]);
 }
 
+baselines::OctoMapOptions octomap_options(double resolution, double max_range) {
+  baselines::OctoMapOptions o;  // octomap::OcTree's sensor model, as map_options
+  o.resolution = resolution;
+  o.max_range = max_range;
+  return o;
+}
+
 occupancy::OccupancyGridOptions map_options(double resolution) {
   occupancy::OccupancyGridOptions o;  // OctoMap's sensor model, lattice anchored at 0
   o.resolution = resolution;
@@ -140,8 +148,10 @@ void merge_into(VoxelSet& into, const VoxelSet& more) {
 /// What the flight of every robot leaves per resolution before scoring.
 struct ResolutionState {
   double resolution = 0.0;
-  VoxelSet seen;         ///< voxels a noise-free ray ended in (all robots)
-  VoxelSet og_occupied;  ///< union of the robots' final maps (OG and OM alike)
+  VoxelSet seen;           ///< voxels a noise-free ray ended in (all robots)
+  bool om_insert = false;  ///< OM's trees by insertPointCloud (else rebuilt from the change sets)
+  VoxelSet og_occupied;    ///< union of the robots' final OG maps
+  VoxelSet om_occupied;    ///< union of the robots' final OcTrees' occupied voxels
   mission_eval::ResolutionResult result;
 };
 
@@ -182,7 +192,11 @@ void Simulation::fly(const mission::MissionRobot& robot) {
   sensors::KeyframeSelector selector(ko);
 
   std::vector<SparseOccupancyMap> maps;
-  for (const auto& s : states) maps.emplace_back(map_options(s.resolution));
+  std::vector<std::optional<baselines::OctoMapModel>> trees(states.size());
+  for (std::size_t s = 0; s < states.size(); ++s) {
+    maps.emplace_back(map_options(states[s].resolution));
+    if (states[s].om_insert) trees[s].emplace(octomap_options(states[s].resolution, mission.grid_max_range));
+  }
   occupancy::InsertOptions io;
   io.max_range = mission.grid_max_range;
 
@@ -233,6 +247,11 @@ void Simulation::fly(const mission::MissionRobot& robot) {
       t0 = thread_cpu_seconds();
       (void)maps[s].insert_points(t, world_points, io);
       cpu_s["og_raytrace"] += thread_cpu_seconds() - t0;
+      if (trees[s]) {
+        t0 = thread_cpu_seconds();
+        trees[s]->insert_scan(t, world_points);
+        cpu_s["om_insert"] += thread_cpu_seconds() - t0;
+      }
       // Ground truth seen by the flight: voxels of the noise-free returns.
       const occupancy::Lattice& lattice = maps[s].lattice();
       for (const auto& p : truth_points) {
@@ -255,17 +274,28 @@ void Simulation::fly(const mission::MissionRobot& robot) {
     bar.step("robot " + std::to_string(robot.id) + " frame " + std::to_string(i + 1) + "/" +
              std::to_string(poses.size()));
   }
-  // Each robot's final maps. OM's occupancy is OG's voxel for voxel (the same sensor model and batch rules,
-  // tests/unit/occupancy/octomap_parity_test), so one set serves both; the full OcTree is only sized.
+  // Each robot's final maps: the OG map, and OM's own OcTree (by insertPointCloud, or rebuilt from the
+  // change sets: every voxel's last value is what a receiver's tree ends with), each scored on its own.
   for (std::size_t s = 0; s < states.size(); ++s) {
-    const double t0 = thread_cpu_seconds();
+    double t0 = thread_cpu_seconds();
     states[s].seen.normalise();
     const std::vector<KeyedLogOdds> known = maps[s].known_voxels();
     merge_into(states[s].og_occupied, occupied_of(maps[s]));
     states[s].result.og.final_model_bytes += baselines::og_bytes(known.size());
     states[s].result.om.final_model_bytes += baselines::octomap_stream_bytes(known, states[s].resolution);
-    cpu_s["final_maps"] += thread_cpu_seconds() - t0;
     maps[s] = SparseOccupancyMap(map_options(states[s].resolution));  // free it
+    cpu_s["final_maps"] += thread_cpu_seconds() - t0;
+    t0 = thread_cpu_seconds();
+    if (!trees[s]) {
+      trees[s].emplace(octomap_options(states[s].resolution, mission.grid_max_range));
+      if (const std::size_t refused = trees[s]->set_voxels(known); refused != 0)
+        throw std::runtime_error("robot " + std::to_string(robot.id) + ": " + std::to_string(refused) +
+                                 " voxels outside OctoMap's key range at " + states[s].result.label + " m");
+    }
+    merge_into(states[s].om_occupied, trees[s]->occupied_voxels());
+    states[s].result.om.tree_stream_bytes += trees[s]->serialise().size();
+    trees[s].reset();
+    cpu_s[states[s].om_insert ? "om_tree_final" : "om_tree_rebuild"] += thread_cpu_seconds() - t0;
     bar.step("robot " + std::to_string(robot.id) + " final maps " + states[s].result.label + " m");
   }
   results.robots.push_back(summary);
@@ -334,6 +364,7 @@ int run_mission_evaluate(const MissionEvaluateOptions& options) {
     states[s].resolution = options.resolutions[s];
     states[s].result.resolution = options.resolutions[s];
     states[s].result.label = label_of(options.resolutions[s]);
+    states[s].om_insert = options.resolutions[s] >= options.om_insert_min_resolution;
   }
   std::vector<KeyframeRecord> keyframes;
   Simulation simulation{m, world, scene, states, keyframes, results, bar, {}};
@@ -362,7 +393,9 @@ int run_mission_evaluate(const MissionEvaluateOptions& options) {
     simulation.cpu_s["gmm_reconstruct"] += thread_cpu_seconds() - t0;
     s.result.gmm = mission_eval::score_fidelity(gmm, surface, truth);
     s.result.og.fidelity = mission_eval::score_fidelity(s.og_occupied, surface, truth);
-    s.result.om.fidelity = s.result.og.fidelity;
+    s.result.om.fidelity = mission_eval::score_fidelity(s.om_occupied, surface, truth);
+    s.result.om.tree = s.om_insert ? "insertPointCloud" : "change sets";
+    s.result.om.occupancy_equals_og = s.om_occupied.keys == s.og_occupied.keys;
     results.resolutions.push_back(std::move(s.result));
     s = ResolutionState{};
     bar.step("GMM occupancy " + results.resolutions.back().label + " m");

@@ -21,7 +21,12 @@ struct MissionEvaluateOptions {
   std::uint64_t seed = 1;                                ///< GMM occupancy reconstruction sampling
   std::vector<double> resolutions = {0.025, 0.05, 0.1};  ///< OG / OM / fidelity voxel edges, metres
   double link_bits_per_second = 0.25e6;                  ///< the paper's channel
-  bool quiet = false;                                    ///< no progress bar
+  /// OM's own trees: at resolutions >= this each robot's OcTree is built by insertPointCloud from every
+  /// frame's points (OctoMap's own raytracing: slow at fine resolutions); below it, from the robot's change
+  /// sets as a receiver rebuilds it (OcTree::setNodeValue of every voxel's last value, pruned). OM is scored
+  /// from those trees, never from OG's map.
+  double om_insert_min_resolution = 0.05;
+  bool quiet = false;  ///< no progress bar
   /// Non-empty: also write the relay's offered load per method and resolution here (write_mission_products).
   std::filesystem::path products;
 };

@@ -160,6 +160,9 @@ std::string write_mission_report(const MissionResults& r, const std::filesystem:
     om[res.label] = stream_json(res.om.messages, r);
     om[res.label]["fidelity"] = fidelity_json(res.om.fidelity);
     om[res.label]["final_model_bytes"] = res.om.final_model_bytes;
+    om[res.label]["tree"] = res.om.tree;
+    om[res.label]["tree_stream_bytes"] = res.om.tree_stream_bytes;
+    om[res.label]["occupancy_equals_og"] = res.om.occupancy_equals_og;
     truth[res.label] = {{"surface_voxels", res.surface_voxels}, {"seen_voxels", res.truth_voxels}};
   }
   const json j = {{"mission", r.mission},

@@ -46,6 +46,13 @@ struct BaselineResult {
   std::vector<Message> messages;        ///< one change set per frame that changed something
   Fidelity fidelity;                    ///< of the union of the robots' final maps
   std::uint64_t final_model_bytes = 0;  ///< OM: the full .ot of each robot's final map, summed; OG: 8 N + 24
+  /// OM: how its trees were built ("insertPointCloud" or "change sets"); OG: empty.
+  std::string tree;
+  /// OM: its trees' occupied voxels equal the OG maps' (the parity OctoMap's sensor model promises).
+  bool occupancy_equals_og = false;
+  /// OM: the .ot streams its trees serialise to, summed (equals final_model_bytes when the trees hold
+  /// exactly the OG maps' voxels).
+  std::uint64_t tree_stream_bytes = 0;
 };
 
 struct ResolutionResult {

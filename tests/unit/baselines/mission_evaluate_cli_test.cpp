@@ -102,13 +102,19 @@ std::vector<RobotView> render_views(const speleo::sim::World& world) {
   return out;
 }
 
-TEST(EvaluateMission, BytesAndFidelityMatchIndependentOracles) {
+/// Both ways of building OM's trees (insertPointCloud at every resolution; or, with the threshold above
+/// 0.1 m, rebuilt from the change sets at 0.1 m) are scored against the same oracles.
+class EvaluateMissionOracles : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(EvaluateMissionOracles, BytesAndFidelityMatchIndependentOracles) {
   ScratchDir dir;
   write_room(dir / "room.obj");
   speleo::test::write_file(dir / "still.yaml", still_mission());
   const auto out = dir / "out";
-  const auto r = run_command({bench(), "evaluate", "--mission", (dir / "still.yaml").string(), "--output",
-                              out.string(), "--resolutions", "0.1", "0.2", "--quiet"});
+  const std::string om_insert_min = GetParam();
+  const auto r =
+      run_command({bench(), "evaluate", "--mission", (dir / "still.yaml").string(), "--output", out.string(),
+                   "--resolutions", "0.1", "0.2", "--om-insert-min-resolution", om_insert_min, "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const json t = json::parse(read_file(out / "mission_table.json"));
   for (const char* f : {"mission_table.md", "run.json", "transmit_time.png", "f1_vs_resolution.png"})
@@ -122,7 +128,7 @@ TEST(EvaluateMission, BytesAndFidelityMatchIndependentOracles) {
     const std::string label = res == 0.1 ? "0.1" : "0.2";
     // OG: each robot's frame into an empty dense grid; one change set of 8 N + 24 bytes each.
     std::uint64_t og = 0, om = 0;
-    speleo::baselines::VoxelSet predicted, seen;
+    speleo::baselines::VoxelSet predicted, om_predicted, seen;
     for (const RobotView& v : views) {
       speleo::occupancy::OccupancyGridOptions go;
       go.resolution = res;
@@ -147,6 +153,8 @@ TEST(EvaluateMission, BytesAndFidelityMatchIndependentOracles) {
       speleo::baselines::OctoMapModel tree(oo);
       tree.insert_scan(v.origin, v.points);
       om += tree.serialise().size();
+      const speleo::baselines::VoxelSet tree_occupied = tree.occupied_voxels();
+      om_predicted.keys.insert(om_predicted.keys.end(), tree_occupied.keys.begin(), tree_occupied.keys.end());
       for (const auto& p : v.points) {
         if (!((p - v.origin).norm() <= 5.0)) continue;
         const auto key = grid.lattice().key(p);
@@ -154,6 +162,7 @@ TEST(EvaluateMission, BytesAndFidelityMatchIndependentOracles) {
       }
     }
     predicted.normalise();
+    om_predicted.normalise();
     seen.normalise();
     for (int c = 0; c < 4; ++c) {
       EXPECT_EQ(t["og"][label]["bytes"][c].get<std::uint64_t>(), og) << label;
@@ -172,20 +181,27 @@ TEST(EvaluateMission, BytesAndFidelityMatchIndependentOracles) {
       }
       return false;
     };
-    std::size_t truth = 0, found = 0, correct = 0;
-    for (std::uint64_t k : seen.keys) {
-      if (!on_surface(k)) continue;
-      ++truth;
-      if (std::binary_search(predicted.keys.begin(), predicted.keys.end(), k)) ++found;
-    }
-    for (std::uint64_t k : predicted.keys) correct += on_surface(k) ? 1 : 0;
-    const json& f = t["og"][label]["fidelity"];
-    EXPECT_EQ(f["predicted"].get<std::size_t>(), predicted.size()) << label;
-    EXPECT_EQ(f["on_surface"].get<std::size_t>(), correct) << label;
-    EXPECT_EQ(f["truth"].get<std::size_t>(), truth) << label;
-    EXPECT_EQ(f["found"].get<std::size_t>(), found) << label;
-    EXPECT_GT(truth, 100u);
-    EXPECT_EQ(t["om"][label]["fidelity"], f) << "OM's occupancy is OG's (same sensor model)";
+    const auto expect_scores = [&](const json& f, const speleo::baselines::VoxelSet& p, const char* what) {
+      std::size_t truth = 0, found = 0, correct = 0;
+      for (std::uint64_t k : seen.keys) {
+        if (!on_surface(k)) continue;
+        ++truth;
+        if (std::binary_search(p.keys.begin(), p.keys.end(), k)) ++found;
+      }
+      for (std::uint64_t k : p.keys) correct += on_surface(k) ? 1 : 0;
+      EXPECT_EQ(f["predicted"].get<std::size_t>(), p.size()) << what << " " << label;
+      EXPECT_EQ(f["on_surface"].get<std::size_t>(), correct) << what << " " << label;
+      EXPECT_EQ(f["truth"].get<std::size_t>(), truth) << what << " " << label;
+      EXPECT_EQ(f["found"].get<std::size_t>(), found) << what << " " << label;
+      EXPECT_GT(truth, 100u);
+    };
+    expect_scores(t["og"][label]["fidelity"], predicted, "OG");
+    // OM is scored from its own trees; octomap's trees of the test are the oracle.
+    expect_scores(t["om"][label]["fidelity"], om_predicted, "OM");
+    const json& om_row = t["om"][label];
+    EXPECT_EQ(om_row["tree"], res >= std::stod(om_insert_min) ? "insertPointCloud" : "change sets");
+    EXPECT_EQ(om_row["occupancy_equals_og"].get<bool>(), om_predicted.keys == predicted.keys) << label;
+    EXPECT_EQ(om_row["tree_stream_bytes"].get<std::uint64_t>(), om) << label;
     const json& g = t["gmm"]["fidelity"][label];
     EXPECT_GT(g["f1"].get<double>(), 0.2);
     EXPECT_LE(g["f1"].get<double>(), 1.0);
@@ -197,6 +213,8 @@ TEST(EvaluateMission, BytesAndFidelityMatchIndependentOracles) {
   EXPECT_LE(gmm_bytes, 2u * (40 * 8 + 28));
   EXPECT_LT(t["gmm"]["bytes_compact"][3].get<std::uint64_t>(), gmm_bytes);
 }
+
+INSTANTIATE_TEST_SUITE_P(OmTrees, EvaluateMissionOracles, ::testing::Values("0.05", "0.15"));
 
 TEST(EvaluateMission, SameSeedSameFilesAndCumulativeBytesGrow) {
   ScratchDir dir;
