@@ -213,6 +213,28 @@ TEST_P(BaselineMission, RobotsAndMothershipHoldEachRobotsChangeSetsExactly) {
     EXPECT_TRUE(found);
   }
   EXPECT_EQ(mk.at("fused").size(), bt.size()) << "map.bt's occupied finest leaves vs the fused map";
+
+  // (4) The offline flight of the same mission file (speleo-bench evaluate, one process, no DDS) makes
+  // the same change sets: per robot the same count and bytes (net of the chunk headers), and each robot's
+  // map as the mothership received it equals that robot's offline final map, voxel for voxel.
+  const std::filesystem::path eval = dir / "eval";
+  const CommandResult e = run_command({(binary_dir() / "tools" / "speleo-bench").string(), "evaluate",
+                                       "--mission", (dir / "mission.yaml").string(), "--run", out.string(),
+                                       "--resolutions", "0.2", "--output", eval.string(), "--quiet"},
+                                      120);
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const nlohmann::json ee = nlohmann::json::parse(read_file(eval / "end_to_end.json"));
+  EXPECT_EQ(ee["method"], bc.method);
+  EXPECT_TRUE(ee["all_equal"].get<bool>()) << ee.dump(2);
+  for (std::uint32_t id : {1u, 2u}) {
+    const nlohmann::json& row = ee["robots"][std::to_string(id)];
+    EXPECT_EQ(row["messages"]["run"], stats[id]["change_sets_published"]);
+    EXPECT_EQ(row["messages"]["offline"], stats[id]["change_sets_published"]);
+    EXPECT_EQ(row["received_map"]["occupied_offline"].get<std::size_t>(), mk.at(std::to_string(id)).size());
+  }
+  EXPECT_EQ(ee["fused"]["predicted"].get<std::size_t>(), mk.at("fused").size());
+  EXPECT_EQ(ee["mothership_bytes_received"], stats[1]["bytes_published"].get<std::uint64_t>() +
+                                                 stats[2]["bytes_published"].get<std::uint64_t>());
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, BaselineMission,

@@ -45,6 +45,12 @@ int main(int argc, char** argv) {
   evaluate_cmd->add_option("--link-bps", mission.link_bits_per_second, "--mission: link bit rate")
       ->needs(mission_opt);
   evaluate_cmd
+      ->add_option(
+          "--run", mission.run,
+          "--mission: a speleo-mission run folder of this mission, compared end to end (end_to_end.json)")
+      ->needs(mission_opt)
+      ->check(CLI::ExistingDirectory);
+  evaluate_cmd
       ->add_option("--om-insert-min-resolution", mission.om_insert_min_resolution,
                    "--mission: OM's trees by insertPointCloud at resolutions >= this (finer: rebuilt from "
                    "the change sets)")

@@ -16,6 +16,7 @@
 
 #include "machine_info.hpp"
 #include "mission_results.hpp"
+#include "mission_run_compare.hpp"
 #include "progress_bar.hpp"
 #include "speleo/baselines/octomap_baseline.hpp"
 #include "speleo/baselines/og_codec.hpp"
@@ -280,7 +281,9 @@ void Simulation::fly(const mission::MissionRobot& robot) {
     double t0 = thread_cpu_seconds();
     states[s].seen.normalise();
     const std::vector<KeyedLogOdds> known = maps[s].known_voxels();
-    merge_into(states[s].og_occupied, occupied_of(maps[s]));
+    VoxelSet og_own = occupied_of(maps[s]);
+    merge_into(states[s].og_occupied, og_own);
+    states[s].result.og_by_robot[robot.id] = std::move(og_own);
     states[s].result.og.final_model_bytes += baselines::og_bytes(known.size());
     states[s].result.om.final_model_bytes += baselines::octomap_stream_bytes(known, states[s].resolution);
     maps[s] = SparseOccupancyMap(map_options(states[s].resolution));  // free it
@@ -292,7 +295,9 @@ void Simulation::fly(const mission::MissionRobot& robot) {
         throw std::runtime_error("robot " + std::to_string(robot.id) + ": " + std::to_string(refused) +
                                  " voxels outside OctoMap's key range at " + states[s].result.label + " m");
     }
-    merge_into(states[s].om_occupied, trees[s]->occupied_voxels());
+    VoxelSet om_own = trees[s]->occupied_voxels();
+    merge_into(states[s].om_occupied, om_own);
+    states[s].result.om_by_robot[robot.id] = std::move(om_own);
     states[s].result.om.tree_stream_bytes += trees[s]->serialise().size();
     trees[s].reset();
     cpu_s[states[s].om_insert ? "om_tree_final" : "om_tree_rebuild"] += thread_cpu_seconds() - t0;
@@ -332,6 +337,15 @@ int run_mission_evaluate(const MissionEvaluateOptions& options) {
   }
   if (!(options.link_bits_per_second > 0.0)) throw std::invalid_argument("--link-bps: must be positive");
   const mission::MissionOptions m = mission::load_mission(options.mission);
+  std::optional<mission_eval::MissionRun> mission_run;
+  std::vector<double> resolutions = options.resolutions;
+  if (!options.run.empty()) {
+    mission_run = mission_eval::read_mission_run(options.run);
+    const bool listed = std::any_of(resolutions.begin(), resolutions.end(),
+                                    [&](double r) { return std::abs(r - mission_run->resolution) < 1e-9; });
+    if (mission_run->method != "gmm" && !listed) resolutions.push_back(mission_run->resolution);
+  }
+  nlohmann::json end_to_end;
   if (m.robots.empty()) throw std::invalid_argument(options.mission.string() + ": robots: none");
   for (std::size_t i = 0; i < m.robots.size(); ++i) {
     const auto& r = m.robots[i];
@@ -351,7 +365,7 @@ int run_mission_evaluate(const MissionEvaluateOptions& options) {
 
   std::size_t frames = 0;
   for (const auto& r : m.robots) frames += sim::plan_trajectory(plan_of(r), r.rate_hz).size();
-  const std::size_t nres = options.resolutions.size();
+  const std::size_t nres = resolutions.size();
   ProgressBar bar(frames + nres * (m.robots.size() + 2), !options.quiet);
 
   mission_eval::MissionResults results;
@@ -361,10 +375,10 @@ int run_mission_evaluate(const MissionEvaluateOptions& options) {
   results.components = m.components;
   std::vector<ResolutionState> states(nres);
   for (std::size_t s = 0; s < nres; ++s) {
-    states[s].resolution = options.resolutions[s];
-    states[s].result.resolution = options.resolutions[s];
-    states[s].result.label = label_of(options.resolutions[s]);
-    states[s].om_insert = options.resolutions[s] >= options.om_insert_min_resolution;
+    states[s].resolution = resolutions[s];
+    states[s].result.resolution = resolutions[s];
+    states[s].result.label = label_of(resolutions[s]);
+    states[s].om_insert = resolutions[s] >= options.om_insert_min_resolution;
   }
   std::vector<KeyframeRecord> keyframes;
   Simulation simulation{m, world, scene, states, keyframes, results, bar, {}};
@@ -396,13 +410,26 @@ int run_mission_evaluate(const MissionEvaluateOptions& options) {
     s.result.om.fidelity = mission_eval::score_fidelity(s.om_occupied, surface, truth);
     s.result.om.tree = s.om_insert ? "insertPointCloud" : "change sets";
     s.result.om.occupancy_equals_og = s.om_occupied.keys == s.og_occupied.keys;
+    if (mission_run && mission_run->method != "gmm" &&
+        std::abs(s.resolution - mission_run->resolution) < 1e-9)
+      end_to_end = mission_eval::compare_mission_run(*mission_run, results, &s.result, surface, truth);
     results.resolutions.push_back(std::move(s.result));
     s = ResolutionState{};
     bar.step("GMM occupancy " + results.resolutions.back().label + " m");
   }
 
+  if (mission_run && mission_run->method == "gmm")
+    end_to_end = mission_eval::compare_mission_run(*mission_run, results, nullptr, {}, {});
   std::filesystem::create_directories(options.output);
   const std::string markdown = mission_eval::write_mission_report(results, options.output);
+  if (mission_run) {
+    io::write_file_atomic(options.output / "end_to_end.json", end_to_end.dump(2) + "\n");
+    std::cout << "end to end (" << options.run.string() << ", " << mission_run->method << "): "
+              << (end_to_end["all_equal"].get<bool>() ? "every robot's messages (og/om: bytes and "
+                                                        "received map too) equal the offline flight's"
+                                                      : "DIFFERS from the offline flight")
+              << " (end_to_end.json)\n";
+  }
   if (!options.products.empty()) mission_eval::write_mission_products(results, options.products);
   nlohmann::json cpu = nlohmann::json::object();
   for (const auto& [what, s] : simulation.cpu_s) cpu[what] = s;

@@ -27,6 +27,9 @@ struct MissionEvaluateOptions {
   /// from those trees, never from OG's map.
   double om_insert_min_resolution = 0.05;
   bool quiet = false;  ///< no progress bar
+  /// Non-empty: a `speleo-mission run` output folder of the same mission file, compared with the offline
+  /// flight into end_to_end.json (mission_run_compare.hpp); its baseline resolution is evaluated too.
+  std::filesystem::path run;
   /// Non-empty: also write the relay's offered load per method and resolution here (write_mission_products).
   std::filesystem::path products;
 };

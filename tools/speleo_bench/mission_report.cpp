@@ -7,21 +7,23 @@
 #include <nlohmann/json.hpp>
 
 #include "mission_results.hpp"
+#include "mission_run_compare.hpp"
 #include "speleo/baselines/line_plot.hpp"
 #include "speleo/io/atomic_file.hpp"
 
 namespace speleo::bench::mission_eval {
+
+nlohmann::json fidelity_json(const Fidelity& f) {
+  return {{"precision", f.precision},   {"recall", f.recall}, {"f1", f.f1},      {"predicted", f.predicted},
+          {"on_surface", f.on_surface}, {"truth", f.truth},   {"found", f.found}};
+}
+
 namespace {
 
 constexpr double kTimeEpsilon = 1e-9;
 
 double seconds(std::uint64_t bytes, double bps) {
   return 8.0 * static_cast<double>(bytes) / bps;
-}
-
-nlohmann::json fidelity_json(const Fidelity& f) {
-  return {{"precision", f.precision},   {"recall", f.recall}, {"f1", f.f1},      {"predicted", f.predicted},
-          {"on_surface", f.on_surface}, {"truth", f.truth},   {"found", f.found}};
 }
 
 nlohmann::json stream_json(const std::vector<Message>& messages, const MissionResults& r) {

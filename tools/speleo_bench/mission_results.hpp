@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,8 @@ struct ResolutionResult {
   Fidelity gmm;                    ///< occupancy reconstructed from the decoded paper-form keyframes
   std::size_t surface_voxels = 0;  ///< |M|
   std::size_t truth_voxels = 0;    ///< |T|
+  /// Each robot's own final map's occupied voxels (OG map, OM tree): what a receiver holds of it.
+  std::map<std::uint32_t, baselines::VoxelSet> og_by_robot, om_by_robot;
 };
 
 struct RobotSummary {

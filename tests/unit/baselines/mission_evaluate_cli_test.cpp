@@ -214,6 +214,43 @@ TEST_P(EvaluateMissionOracles, BytesAndFidelityMatchIndependentOracles) {
   EXPECT_LT(t["gmm"]["bytes_compact"][3].get<std::uint64_t>(), gmm_bytes);
 }
 
+/// A run folder that is not a whole mission run is refused before the flight, naming the file and field.
+TEST(EvaluateMission, RefusesABrokenRunFolderNamingTheFileAndField) {
+  ScratchDir dir;
+  write_room(dir / "room.obj");
+  speleo::test::write_file(dir / "still.yaml", still_mission());
+  const auto run_dir = dir / "run";
+  std::filesystem::create_directories(run_dir / "mothership");
+  const auto evaluate = [&] {
+    return run_command({bench(), "evaluate", "--mission", (dir / "still.yaml").string(), "--run",
+                        run_dir.string(), "--output", (dir / "out").string(), "--quiet"});
+  };
+  auto r = evaluate();
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("mission.json"), std::string::npos) << r.output;
+  speleo::test::write_file(run_dir / "mission.json", R"({"robots": [{"id": 1}]})");
+  speleo::test::write_file(run_dir / "mothership" / "summary.json", R"({"baseline": {"method": 3}})");
+  r = evaluate();
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("summary.json: baseline.method: wrong type"), std::string::npos) << r.output;
+  speleo::test::write_file(run_dir / "mothership" / "summary.json",
+                           R"({"baseline": {"method": "og", "resolution": 0.1, "bytes_received": 10}})");
+  std::filesystem::create_directories(run_dir / "robots" / "1");
+  speleo::test::write_file(run_dir / "robots" / "1" / "stats.json",
+                           R"({"bytes_published": 10, "baseline": {"change_sets_published": 1}})");
+  r = evaluate();
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("baseline.chunks_published: missing"), std::string::npos) << r.output;
+  speleo::test::write_file(
+      run_dir / "robots" / "1" / "stats.json",
+      R"({"bytes_published": 10, "baseline": {"change_sets_published": 1, "chunks_published": 1}})");
+  speleo::test::write_file(run_dir / "mothership" / "baseline_occupied_keys.csv", "map,x,y,z\nfused,1,2\n");
+  r = evaluate();
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("baseline_occupied_keys.csv: row 2"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "mission_table.json"));
+}
+
 INSTANTIATE_TEST_SUITE_P(OmTrees, EvaluateMissionOracles, ::testing::Values("0.05", "0.15"));
 
 TEST(EvaluateMission, SameSeedSameFilesAndCumulativeBytesGrow) {

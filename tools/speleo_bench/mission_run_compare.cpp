@@ -1,0 +1,164 @@
+// `speleo-bench evaluate --mission M --run DIR`: a real mission run against its offline flight.
+#include "mission_run_compare.hpp"
+
+#include <charconv>
+#include <sstream>
+#include <string_view>
+
+#include "speleo/io/atomic_file.hpp"
+#include "speleo/io/read_error.hpp"
+
+namespace speleo::bench::mission_eval {
+namespace {
+
+using nlohmann::json;
+
+json read_json(const std::filesystem::path& file) {
+  const std::string text = io::read_file(file);
+  try {
+    return json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw io::ReadError(file, std::string("not JSON: ") + e.what());
+  }
+}
+
+/// The value at @p path (dot-separated) of @p j, which must exist and be a number (or a string when
+/// @p text); errors name the file and the field.
+const json& field(const json& j, const std::filesystem::path& file, const std::string& path,
+                  bool text = false) {
+  const json* at = &j;
+  std::size_t from = 0;
+  while (from <= path.size()) {
+    const std::size_t dot = std::min(path.find('.', from), path.size());
+    const std::string name = path.substr(from, dot - from);
+    if (!at->is_object() || !at->contains(name)) throw io::ReadError(file, path + ": missing");
+    at = &(*at)[name];
+    from = dot + 1;
+  }
+  if (text ? !at->is_string() : !at->is_number()) throw io::ReadError(file, path + ": wrong type");
+  return *at;
+}
+
+/// baseline_occupied_keys.csv: `map,x,y,z`; `fused` rows are the fused map, `<id>` rows each source's own.
+void read_occupied_keys(const std::filesystem::path& file, MissionRun& run) {
+  std::istringstream in(io::read_file(file));
+  std::string line;
+  if (!std::getline(in, line) || line != "map,x,y,z") throw io::ReadError(file, "header: expected map,x,y,z");
+  std::size_t row = 1;
+  while (std::getline(in, line)) {
+    ++row;
+    const std::size_t c = line.find(',');
+    std::int32_t xyz[3] = {};
+    std::string_view rest = std::string_view(line).substr(c == std::string::npos ? line.size() : c + 1);
+    bool ok = c != std::string::npos;
+    for (int i = 0; i < 3 && ok; ++i) {
+      const auto [end, ec] = std::from_chars(rest.data(), rest.data() + rest.size(), xyz[i]);
+      ok = ec == std::errc() && std::abs(xyz[i]) <= baselines::kMaxPackedKey &&
+           (i == 2 ? end == rest.data() + rest.size() : end != rest.data() + rest.size() && *end == ',');
+      if (ok && i < 2) rest.remove_prefix(static_cast<std::size_t>(end - rest.data()) + 1);
+    }
+    if (!ok) throw io::ReadError(file, "row " + std::to_string(row) + ": expected map,x,y,z");
+    const std::uint64_t key = baselines::pack_key(xyz[0], xyz[1], xyz[2]);
+    const std::string map = line.substr(0, c);
+    if (map == "fused") {
+      run.fused_occupied.keys.push_back(key);
+      continue;
+    }
+    std::uint32_t id = 0;
+    const auto [end, ec] = std::from_chars(map.data(), map.data() + map.size(), id);
+    if (ec != std::errc() || end != map.data() + map.size())
+      throw io::ReadError(file, "row " + std::to_string(row) + ": map must be fused or a robot id");
+    run.robots[id].received_occupied.keys.push_back(key);
+  }
+  run.fused_occupied.normalise();
+  for (auto& [id, r] : run.robots) r.received_occupied.normalise();
+}
+
+json bytes_row(std::uint64_t run, std::uint64_t offline) {
+  return {{"run", run}, {"offline", offline}, {"equal", run == offline}};
+}
+
+}  // namespace
+
+MissionRun read_mission_run(const std::filesystem::path& dir) {
+  MissionRun run;
+  run.dir = dir;
+  const std::filesystem::path mission_file = dir / "mission.json";
+  const json mission = read_json(mission_file);
+  if (!mission.contains("robots") || !mission["robots"].is_array())
+    throw io::ReadError(mission_file, "robots: missing");
+  const std::filesystem::path summary_file = dir / "mothership" / "summary.json";
+  const json summary = read_json(summary_file);
+  run.method = field(summary, summary_file, "baseline.method", true).get<std::string>();
+  for (std::size_t i = 0; i < mission["robots"].size(); ++i) {
+    const json& r = mission["robots"][i];
+    const std::string at = "robots[" + std::to_string(i) + "]";
+    const auto id = field(r, mission_file, "id").get<std::uint32_t>();
+    const std::filesystem::path stats_file = dir / "robots" / std::to_string(id) / "stats.json";
+    const json stats = read_json(stats_file);
+    MissionRun::Robot& robot = run.robots[id];
+    robot.bytes_published = field(stats, stats_file, "bytes_published").get<std::uint64_t>();
+    if (run.method == "gmm") {
+      robot.messages = field(stats, stats_file, "keyframes_published").get<std::uint64_t>();
+    } else {
+      robot.messages = field(stats, stats_file, "baseline.change_sets_published").get<std::uint64_t>();
+      robot.chunks = field(stats, stats_file, "baseline.chunks_published").get<std::uint64_t>();
+    }
+  }
+  if (run.method != "gmm") {
+    run.resolution = field(summary, summary_file, "baseline.resolution").get<double>();
+    run.mothership_bytes_received =
+        field(summary, summary_file, "baseline.bytes_received").get<std::uint64_t>();
+    read_occupied_keys(dir / "mothership" / "baseline_occupied_keys.csv", run);
+  }
+  return run;
+}
+
+json compare_mission_run(const MissionRun& run, const MissionResults& offline, const ResolutionResult* at,
+                         const baselines::VoxelSet& surface, const baselines::VoxelSet& truth) {
+  json out = {{"run", run.dir.string()}, {"method", run.method}};
+  const bool gmm = run.method == "gmm";
+  const BaselineResult* baseline = gmm || !at ? nullptr : run.method == "og" ? &at->og : &at->om;
+  const auto* by_robot = gmm || !at ? nullptr : run.method == "og" ? &at->og_by_robot : &at->om_by_robot;
+  bool all_equal = true;
+  json robots = json::object();
+  for (const auto& [id, r] : run.robots) {
+    std::uint64_t offline_bytes = 0, offline_messages = 0;
+    for (const Message& m : gmm ? offline.gmm_paper : baseline->messages) {
+      if (m.robot != id) continue;
+      offline_bytes += m.bytes;
+      ++offline_messages;
+    }
+    json row = {{"messages", bytes_row(r.messages, offline_messages)}};
+    all_equal = all_equal && r.messages == offline_messages;
+    if (gmm) {
+      // Keyframe samples (IDL) against the paper's 40 K + 28 B form: not the same encoding.
+      row["bytes_published"] = r.bytes_published;
+      row["bytes_paper_form_offline"] = offline_bytes;
+    } else {
+      const std::uint64_t headers = 24 * (r.chunks - std::min(r.chunks, r.messages));
+      const std::uint64_t net = run.method == "og" ? r.bytes_published - headers : r.bytes_published;
+      row["chunks"] = r.chunks;
+      row["bytes"] = bytes_row(net, offline_bytes);
+      row["chunk_header_bytes"] = run.method == "og" ? headers : 0;
+      const auto own = by_robot->find(id);
+      const bool same_map = own != by_robot->end() && own->second.keys == r.received_occupied.keys;
+      row["received_map"] = {{"occupied_run", r.received_occupied.size()},
+                             {"occupied_offline", own == by_robot->end() ? 0 : own->second.size()},
+                             {"equal", same_map}};
+      all_equal = all_equal && net == offline_bytes && same_map;
+    }
+    robots[std::to_string(id)] = row;
+  }
+  out["robots"] = robots;
+  if (!gmm && at) {
+    out["resolution"] = run.resolution;
+    out["mothership_bytes_received"] = run.mothership_bytes_received;
+    out["fused"] = fidelity_json(score_fidelity(run.fused_occupied, surface, truth));
+    out["offline_union"] = fidelity_json(run.method == "og" ? at->og.fidelity : at->om.fidelity);
+  }
+  out["all_equal"] = all_equal;
+  return out;
+}
+
+}  // namespace speleo::bench::mission_eval
