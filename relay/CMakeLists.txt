@@ -11,8 +11,8 @@ file(GLOB relay_core_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.c
 add_library(speleo_relay_core STATIC ${relay_core_srcs})
 target_include_directories(speleo_relay_core PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(speleo_relay_core
-  PUBLIC speleo::gmm speleo::io nlohmann_json::nlohmann_json
-  PRIVATE speleo::baselines yaml-cpp speleo_warnings)
+  PUBLIC speleo::gmm speleo::io speleo::baselines nlohmann_json::nlohmann_json
+  PRIVATE yaml-cpp speleo_warnings)
 add_library(speleo::relay_core ALIAS speleo_relay_core)
 
 file(GLOB relay_dds_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/dds/*.cpp")

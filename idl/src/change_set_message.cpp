@@ -172,16 +172,7 @@ ChunkOutcome ChangeSetAssembler::accept(const speleo::OgChangeSet& chunk) {
   if (!d) return refuse(p, d.error);
   ChunkOutcome o;
   o.accepted = true;
-  o.voxels.reserve(d.value->cells.size());
-  const occupancy::GridDims& dims = d.value->dims;
-  for (const occupancy::CellChange& c : d.value->cells) {
-    const std::uint32_t x = c.index % dims[0], y = (c.index / dims[0]) % dims[1],
-                        z = c.index / dims[0] / dims[1];
-    o.voxels.push_back(
-        {d.value->offset + occupancy::VoxelKey(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y),
-                                               static_cast<std::int32_t>(z)),
-         c.log_odds});
-  }
+  o.voxels = baselines::keyed_voxels(*d.value);
   const std::size_t bytes = payload_bytes(chunk);
   stats_.bytes += bytes;
   stats_.bytes_by_robot[chunk.robot_id()] += bytes;

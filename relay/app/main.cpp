@@ -81,7 +81,7 @@ int run_des(const speleo::relay::RelayConfig& config, const std::filesystem::pat
   const auto products =
       products_file.empty() ? scripted_products(config, true) : read_products(products_file, config);
   RelayChain chain(config, true);
-  EarthArchive archive;
+  EarthArchive archive(config.baseline_resolution);
   chain.set_deliver_hook([&](const Packet& p, double t) { archive.add(p, t); });
   const double end = run_discrete_event(chain, products, end_s);
   write_relay_outputs(chain, output / "relay", "discrete_event", end);

@@ -243,12 +243,17 @@ RelayConfig read_relay(const Fields& r) {
 }
 
 RelayConfig from_root(const YAML::Node& root, const std::filesystem::path& file) {
+  RelayConfig c;
   if (!root || !root["relay"]) {
-    RelayConfig c = default_relay_config();
+    c = default_relay_config();
     c.validate();
-    return c;
+  } else {
+    c = read_relay(Fields(file, root["relay"], "relay"));
   }
-  return read_relay(Fields(file, root["relay"], "relay"));
+  if (root && root["baseline"])
+    c.baseline_resolution =
+        Fields(file, root["baseline"], "baseline").number("resolution", c.baseline_resolution, 0.01, 10.0);
+  return c;
 }
 
 }  // namespace

@@ -241,6 +241,50 @@ INSTANTIATE_TEST_SUITE_P(Methods, BaselineMission,
                          ::testing::Values(BaselineCase{"og", 110}, BaselineCase{"om", 111}),
                          [](const ::testing::TestParamInfo<BaselineCase>& i) { return i.param.method; });
 
+/// `method: og` with the relay chain behind the mothership (issue 7 item 3: the same robots, mothership and
+/// relay): the Earth station decodes the change-set products and rebuilds each robot's map. The hops are
+/// fast enough (2 Mbit/s, 1 s of light time, 10x mission clock) for everything to reach Earth within the
+/// mission's 30 s, which the test checks first (nothing in transit). Oracle: the offline flight of the same
+/// file (speleo-bench evaluate --run): each robot's map at Earth equals that robot's offline final map, and
+/// Earth's fused map equals the mothership's.
+TEST(BaselineRelayMission, EarthRebuildsEachRobotsMapFromTheChangeSetProducts) {
+  ScratchDir dir;
+  std::string yaml = mission_yaml("og", 117);
+  yaml.replace(yaml.find("stop_when_settled: true"), 23, "stop_when_settled: false");
+  yaml.replace(yaml.find("duration_s: 60"), 14, "duration_s: 30");
+  yaml +=
+      "relay:\n  time_scale: 10\n  hops:\n"
+      "    - {name: cave_surface, rate_bps: 2000000, framing: rtps_udp_ipv4}\n"
+      "    - {name: surface_orbiter, rate_bps: 2000000, framing: ccsds_prox1}\n"
+      "    - {name: orbiter_earth, rate_bps: 2000000, delay_s: 1, framing: ccsds_tm_rs}\n";
+  write_file(dir / "mission.yaml", yaml);
+  const std::filesystem::path out = dir / "out";
+  const CommandResult r = run_command(
+      {mission_bin().string(), "run", (dir / "mission.yaml").string(), "--output", out.string()}, 100);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const nlohmann::json earth = nlohmann::json::parse(read_file(out / "earth" / "summary.json"));
+  ASSERT_EQ(earth["bytes_in_transit"], 0) << earth.dump(2);
+  EXPECT_TRUE(earth["decode_errors"].empty()) << earth.dump(2);
+  EXPECT_EQ(earth["baseline_products_decoded"], earth["products_complete"]);
+  EXPECT_GT(earth["baseline_products_decoded"].get<int>(), 10);
+
+  const CommandResult e =
+      run_command({(binary_dir() / "tools" / "speleo-bench").string(), "evaluate", "--mission",
+                   (dir / "mission.yaml").string(), "--run", out.string(), "--resolutions", "0.2", "--output",
+                   (dir / "eval").string(), "--quiet"},
+                  120);
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const nlohmann::json ee = nlohmann::json::parse(read_file(dir / "eval" / "end_to_end.json"));
+  EXPECT_TRUE(ee["all_equal"].get<bool>()) << ee.dump(2);
+  EXPECT_TRUE(ee["earth"]["fused_equals_mothership"].get<bool>()) << ee.dump(2);
+  for (const char* id : {"1", "2"}) {
+    const nlohmann::json& m = ee["robots"][id]["earth_map"];
+    EXPECT_TRUE(m["equal"].get<bool>()) << "robot " << id << ": " << m.dump();
+    EXPECT_GT(m["occupied_run"].get<int>(), 200) << "robot " << id;
+  }
+  EXPECT_EQ(ee["earth"]["fused"]["predicted"], earth["baseline_fused_occupied"]);
+}
+
 /// A mission naming an unknown method is refused, the field named, nothing started.
 TEST(BaselineMissionFile, UnknownMethodIsRejectedNamingTheField) {
   ScratchDir dir;

@@ -40,7 +40,8 @@ const json& field(const json& j, const std::filesystem::path& file, const std::s
 }
 
 /// baseline_occupied_keys.csv: `map,x,y,z`; `fused` rows are the fused map, `<id>` rows each source's own.
-void read_occupied_keys(const std::filesystem::path& file, MissionRun& run) {
+MissionRun::OccupiedKeys read_occupied_keys(const std::filesystem::path& file) {
+  MissionRun::OccupiedKeys out;
   std::istringstream in(io::read_file(file));
   std::string line;
   if (!std::getline(in, line) || line != "map,x,y,z") throw io::ReadError(file, "header: expected map,x,y,z");
@@ -61,17 +62,29 @@ void read_occupied_keys(const std::filesystem::path& file, MissionRun& run) {
     const std::uint64_t key = baselines::pack_key(xyz[0], xyz[1], xyz[2]);
     const std::string map = line.substr(0, c);
     if (map == "fused") {
-      run.fused_occupied.keys.push_back(key);
+      out.fused.keys.push_back(key);
       continue;
     }
     std::uint32_t id = 0;
     const auto [end, ec] = std::from_chars(map.data(), map.data() + map.size(), id);
     if (ec != std::errc() || end != map.data() + map.size())
       throw io::ReadError(file, "row " + std::to_string(row) + ": map must be fused or a robot id");
-    run.robots[id].received_occupied.keys.push_back(key);
+    out.by_robot[id].keys.push_back(key);
   }
-  run.fused_occupied.normalise();
-  for (auto& [id, r] : run.robots) r.received_occupied.normalise();
+  out.fused.normalise();
+  for (auto& [id, keys] : out.by_robot) keys.normalise();
+  return out;
+}
+
+/// Each robot's map as @p held holds it against the robot's offline final map.
+json maps_row(const MissionRun::OccupiedKeys& held,
+              const std::map<std::uint32_t, baselines::VoxelSet>& offline, std::uint32_t id) {
+  static const baselines::VoxelSet none;
+  const auto own = offline.find(id);
+  const auto got = held.by_robot.find(id);
+  const baselines::VoxelSet& a = got == held.by_robot.end() ? none : got->second;
+  const baselines::VoxelSet& b = own == offline.end() ? none : own->second;
+  return {{"occupied_run", a.size()}, {"occupied_offline", b.size()}, {"equal", a.keys == b.keys}};
 }
 
 json bytes_row(std::uint64_t run, std::uint64_t offline) {
@@ -109,7 +122,9 @@ MissionRun read_mission_run(const std::filesystem::path& dir) {
     run.resolution = field(summary, summary_file, "baseline.resolution").get<double>();
     run.mothership_bytes_received =
         field(summary, summary_file, "baseline.bytes_received").get<std::uint64_t>();
-    read_occupied_keys(dir / "mothership" / "baseline_occupied_keys.csv", run);
+    run.mothership = read_occupied_keys(dir / "mothership" / "baseline_occupied_keys.csv");
+    if (const auto earth = dir / "earth" / "baseline_occupied_keys.csv"; std::filesystem::exists(earth))
+      run.earth = read_occupied_keys(earth);
   }
   return run;
 }
@@ -141,12 +156,9 @@ json compare_mission_run(const MissionRun& run, const MissionResults& offline, c
       row["chunks"] = r.chunks;
       row["bytes"] = bytes_row(net, offline_bytes);
       row["chunk_header_bytes"] = run.method == "og" ? headers : 0;
-      const auto own = by_robot->find(id);
-      const bool same_map = own != by_robot->end() && own->second.keys == r.received_occupied.keys;
-      row["received_map"] = {{"occupied_run", r.received_occupied.size()},
-                             {"occupied_offline", own == by_robot->end() ? 0 : own->second.size()},
-                             {"equal", same_map}};
-      all_equal = all_equal && net == offline_bytes && same_map;
+      row["received_map"] = maps_row(run.mothership, *by_robot, id);
+      all_equal = all_equal && net == offline_bytes && row["received_map"]["equal"].get<bool>();
+      if (run.earth) row["earth_map"] = maps_row(*run.earth, *by_robot, id);
     }
     robots[std::to_string(id)] = row;
   }
@@ -154,7 +166,12 @@ json compare_mission_run(const MissionRun& run, const MissionResults& offline, c
   if (!gmm && at) {
     out["resolution"] = run.resolution;
     out["mothership_bytes_received"] = run.mothership_bytes_received;
-    out["fused"] = fidelity_json(score_fidelity(run.fused_occupied, surface, truth));
+    out["fused"] = fidelity_json(score_fidelity(run.mothership.fused, surface, truth));
+    if (run.earth) {
+      // The Earth map is what the relay's links allowed: equal to the mothership's once all arrived.
+      out["earth"] = {{"fused", fidelity_json(score_fidelity(run.earth->fused, surface, truth))},
+                      {"fused_equals_mothership", run.earth->fused.keys == run.mothership.fused.keys}};
+    }
     out["offline_union"] = fidelity_json(run.method == "og" ? at->og.fidelity : at->om.fidelity);
   }
   out["all_equal"] = all_equal;

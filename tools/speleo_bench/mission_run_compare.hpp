@@ -5,11 +5,13 @@
 /// the same file. Per robot: the change sets (og / om) or keyframes (gmm) it published against the offline
 /// ones, bytes net of the chunk headers (24 B per chunk beyond the first of a change set); at the
 /// mothership: each robot's map as received (its own occupied voxels) against that robot's offline final
-/// map, voxel for voxel, and the fused map scored against the simulator's ground truth.
+/// map, voxel for voxel, and the fused map scored against the simulator's ground truth; with a relay, the
+/// Earth station's rebuilt map the same way (what the link delivered).
 
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -22,20 +24,26 @@ namespace speleo::bench::mission_eval {
 [[nodiscard]] nlohmann::json fidelity_json(const Fidelity& f);
 
 /// @brief What a mission run left in its output folder (mission.json, robots/<id>/stats.json,
-/// mothership/summary.json, mothership/baseline_occupied_keys.csv).
+/// mothership/summary.json, mothership/baseline_occupied_keys.csv and, when the mission had a relay,
+/// earth/baseline_occupied_keys.csv).
 struct MissionRun {
   struct Robot {
-    std::uint64_t bytes_published = 0;      ///< og/om: 8 n + 24 per chunk (or .ot bytes); gmm: samples
-    std::uint64_t messages = 0;             ///< change sets or keyframes published
-    std::uint64_t chunks = 0;               ///< og/om: chunks published
-    baselines::VoxelSet received_occupied;  ///< og/om: its own occupied voxels as the mothership holds them
+    std::uint64_t bytes_published = 0;  ///< og/om: 8 n + 24 per chunk (or .ot bytes); gmm: samples
+    std::uint64_t messages = 0;         ///< change sets or keyframes published
+    std::uint64_t chunks = 0;           ///< og/om: chunks published
+  };
+  /// A baseline_occupied_keys.csv: the fused map's occupied voxels and each source's own.
+  struct OccupiedKeys {
+    baselines::VoxelSet fused;
+    std::map<std::uint32_t, baselines::VoxelSet> by_robot;
   };
   std::filesystem::path dir;
   std::string method;       ///< gmm, og, om
   double resolution = 0.0;  ///< og/om: the baseline map's voxel edge
   std::map<std::uint32_t, Robot> robots;
   std::uint64_t mothership_bytes_received = 0;
-  baselines::VoxelSet fused_occupied;  ///< og/om: the mothership's fused map
+  OccupiedKeys mothership;            ///< og/om: mothership/baseline_occupied_keys.csv
+  std::optional<OccupiedKeys> earth;  ///< og/om with a relay: earth/baseline_occupied_keys.csv
 };
 
 /// Reads the run folder. @throws io::ReadError naming the file and the field that is missing or wrong.

@@ -94,4 +94,19 @@ OgDecodeResult decode_og_change_set(std::span<const std::uint8_t> bytes, const O
   return OgDecodeResult{std::move(out), {}};
 }
 
+std::vector<occupancy::KeyedLogOdds> keyed_voxels(const occupancy::ChangeSet& changes) {
+  std::vector<occupancy::KeyedLogOdds> out;
+  out.reserve(changes.cells.size());
+  const occupancy::GridDims& dims = changes.dims;
+  for (const occupancy::CellChange& c : changes.cells) {
+    const std::uint32_t x = c.index % dims[0], y = (c.index / dims[0]) % dims[1],
+                        z = c.index / dims[0] / dims[1];
+    out.push_back(
+        {changes.offset + occupancy::VoxelKey(static_cast<std::int32_t>(x), static_cast<std::int32_t>(y),
+                                              static_cast<std::int32_t>(z)),
+         c.log_odds});
+  }
+  return out;
+}
+
 }  // namespace speleo::baselines

@@ -156,7 +156,7 @@ int run_earth_realtime(const RelayConfig& config, const RealtimeOptions& o) {
   const HopConfig& last = config.hops.back();
   qos::Participant participant(o.dds);
   std::mutex mutex;
-  EarthArchive archive;
+  EarthArchive archive(config.baseline_resolution);
   HopReader reader(participant, last, config, [&](const speleo::RelayPacket& m) {
     const double t = std::max(m.finish_s(), o.clock.now_s()) + last.delay_s;
     const std::lock_guard lock(mutex);

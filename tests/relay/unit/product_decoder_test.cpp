@@ -8,6 +8,7 @@
 
 #include <random>
 
+#include "speleo/baselines/og_codec.hpp"
 #include "speleo/gmm/compact_codec.hpp"
 #include "speleo/mothership/map_codec.hpp"
 #include "speleo/relay/earth_archive.hpp"
@@ -105,6 +106,56 @@ TEST(ProductDecoder, EarthReassemblesAChunkedSummaryIntoTheMothershipsMap) {
   ASSERT_EQ(rebuilt.size(), 1u);
   EXPECT_EQ(rebuilt[0].robot_sequence, 42u);
   expect_equal(rebuilt[0].keyframe.mixture, *mothership::decode_map_sgmm(p.payload).value);
+}
+
+/// OG change-set products at Earth: each decoded with the mission's voxel edge and fused per robot; a
+/// later change set of a robot overrides its earlier value of a voxel; a product that is not 8 N + 24
+/// bytes is refused with a line naming it, and the rest still decode.
+TEST(ProductDecoder, EarthRebuildsTheBaselineMapFromOgProducts) {
+  const auto og_product = [](std::uint64_t id, std::uint32_t robot, std::uint64_t seq,
+                             std::vector<occupancy::KeyedLogOdds> voxels) {
+    occupancy::ChangeSet cs;
+    cs.resolution = 0.2;
+    cs.dims = {4, 4, 4};
+    cs.offset = occupancy::VoxelKey(10, -3, 2);
+    for (const auto& v : voxels) {
+      const occupancy::VoxelKey l = v.key - cs.offset;
+      cs.cells.push_back({static_cast<std::uint32_t>(l.x() + 4 * (l.y() + 4 * l.z())), v.log_odds});
+    }
+    Product p;
+    p.product_id = id;
+    p.data_class = DataClass::kOgChanges;
+    p.robot_id = robot;
+    p.robot_sequence = seq;
+    p.payload = baselines::encode_og_change_set(cs);
+    p.bytes = p.payload.size();
+    return p;
+  };
+  const occupancy::VoxelKey a(10, -3, 2), b(11, -3, 2), c(13, 0, 5);
+  std::vector<Product> products = {og_product(1, 1, 0, {{a, 0.85f}, {b, 0.85f}}),
+                                   og_product(2, 1, 1, {{b, -0.4f}}),  // robot 1 later sees b free
+                                   og_product(3, 2, 0, {{c, 0.85f}})};
+  Product broken = og_product(4, 2, 1, {{a, 0.85f}});
+  broken.payload.pop_back();
+  broken.bytes = broken.payload.size();
+  products.push_back(broken);
+  const RelayConfig config = default_relay_config();
+  EarthArchive earth(0.2);
+  double t = 1.0;
+  for (auto it = products.rbegin(); it != products.rend(); ++it) {  // arrival order is not fusion order
+    for (const Packet& chunk : chunk_product(*it, config)) earth.add(chunk, t += 1.0);
+  }
+  std::vector<std::string> errors;
+  const EarthArchive::Baseline rebuilt = earth.rebuilt_baseline(t, &errors);
+  ASSERT_EQ(errors.size(), 1u);
+  EXPECT_NE(errors[0].find("product 4"), std::string::npos) << errors[0];
+  EXPECT_EQ(rebuilt.products_decoded, 3u);
+  EXPECT_FLOAT_EQ(rebuilt.fusion.fused(a), 0.85f);
+  EXPECT_FLOAT_EQ(rebuilt.fusion.fused(b), -0.4f);
+  EXPECT_FLOAT_EQ(rebuilt.fusion.fused(c), 0.85f);
+  EXPECT_EQ(rebuilt.fusion.occupied().size(), 2u);
+  EXPECT_EQ(rebuilt.fusion.occupied_of(2).size(), 1u);
+  EXPECT_EQ(earth.summary(t)["baseline_fused_occupied"], 2);
 }
 
 }  // namespace

@@ -30,6 +30,7 @@
 #include <Eigen/Core>
 
 #include "speleo/occupancy/occupancy_grid.hpp"
+#include "speleo/occupancy/sparse_occupancy_map.hpp"
 
 namespace speleo::baselines {
 
@@ -69,5 +70,9 @@ struct OgDecodeResult {
 /// non-finite log-odds. The result carries config's resolution and anchor.
 [[nodiscard]] OgDecodeResult decode_og_change_set(std::span<const std::uint8_t> bytes,
                                                   const OgWireConfig& config);
+
+/// @brief The cells of @p changes as lattice keys (offset + the index's x, y, z; x fastest) with their
+/// values, in index order.
+[[nodiscard]] std::vector<occupancy::KeyedLogOdds> keyed_voxels(const occupancy::ChangeSet& changes);
 
 }  // namespace speleo::baselines

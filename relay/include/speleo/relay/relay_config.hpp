@@ -85,6 +85,9 @@ struct RelayConfig {
   double dds_deadline_s = 600.0;      ///< DDS deadline QoS period on the hop topics, mission seconds
   std::uint32_t chunk_bytes = 60000;  ///< products are cut into chunks of at most this many bytes
   double end_s = 0.0;                 ///< real-time mode: stop at this mission time (0: when told to stop)
+  /// The mission's `baseline: {resolution}` (top level, not in `relay:`): the voxel edge of the OG change
+  /// sets the Earth station decodes (they do not carry it).
+  double baseline_resolution = 0.1;
 
   [[nodiscard]] const DataClassConfig& of(DataClass c) const { return classes[static_cast<std::size_t>(c)]; }
   /// @throws std::invalid_argument naming the first bad field ("relay.hops[1].rate_bps: ...").
