@@ -102,13 +102,14 @@ MissionRun read_mission_run(const std::filesystem::path& dir) {
     throw io::ReadError(mission_file, "robots: missing");
   const std::filesystem::path summary_file = dir / "mothership" / "summary.json";
   const json summary = read_json(summary_file);
-  run.method = field(summary, summary_file, "baseline.method", true).get<std::string>();
   for (std::size_t i = 0; i < mission["robots"].size(); ++i) {
-    const json& r = mission["robots"][i];
-    const std::string at = "robots[" + std::to_string(i) + "]";
-    const auto id = field(r, mission_file, "id").get<std::uint32_t>();
+    const auto id = field(mission["robots"][i], mission_file, "id").get<std::uint32_t>();
     const std::filesystem::path stats_file = dir / "robots" / std::to_string(id) / "stats.json";
     const json stats = read_json(stats_file);
+    const std::string method = field(stats, stats_file, "method", true).get<std::string>();
+    if (i == 0) run.method = method;
+    if (method != run.method)
+      throw io::ReadError(stats_file, "method: " + method + ", robot 0's is " + run.method);
     MissionRun::Robot& robot = run.robots[id];
     robot.bytes_published = field(stats, stats_file, "bytes_published").get<std::uint64_t>();
     if (run.method == "gmm") {
@@ -119,6 +120,9 @@ MissionRun read_mission_run(const std::filesystem::path& dir) {
     }
   }
   if (run.method != "gmm") {
+    if (const std::string m = field(summary, summary_file, "baseline.method", true).get<std::string>();
+        m != run.method)
+      throw io::ReadError(summary_file, "baseline.method: " + m + ", the robots' is " + run.method);
     run.resolution = field(summary, summary_file, "baseline.resolution").get<double>();
     run.mothership_bytes_received =
         field(summary, summary_file, "baseline.bytes_received").get<std::uint64_t>();

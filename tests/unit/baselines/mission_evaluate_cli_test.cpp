@@ -230,20 +230,21 @@ TEST(EvaluateMission, RefusesABrokenRunFolderNamingTheFileAndField) {
   EXPECT_NE(r.output.find("mission.json"), std::string::npos) << r.output;
   speleo::test::write_file(run_dir / "mission.json", R"({"robots": [{"id": 1}]})");
   speleo::test::write_file(run_dir / "mothership" / "summary.json", R"({"baseline": {"method": 3}})");
+  std::filesystem::create_directories(run_dir / "robots" / "1");
+  speleo::test::write_file(
+      run_dir / "robots" / "1" / "stats.json",
+      R"({"method": "og", "bytes_published": 10, "baseline": {"change_sets_published": 1}})");
+  r = evaluate();
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("baseline.chunks_published: missing"), std::string::npos) << r.output;
+  speleo::test::write_file(run_dir / "robots" / "1" / "stats.json",
+                           R"({"method": "og", "bytes_published": 10, "baseline": {"change_sets_published": 1,
+                               "chunks_published": 1}})");
   r = evaluate();
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("summary.json: baseline.method: wrong type"), std::string::npos) << r.output;
   speleo::test::write_file(run_dir / "mothership" / "summary.json",
                            R"({"baseline": {"method": "og", "resolution": 0.1, "bytes_received": 10}})");
-  std::filesystem::create_directories(run_dir / "robots" / "1");
-  speleo::test::write_file(run_dir / "robots" / "1" / "stats.json",
-                           R"({"bytes_published": 10, "baseline": {"change_sets_published": 1}})");
-  r = evaluate();
-  EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.output.find("baseline.chunks_published: missing"), std::string::npos) << r.output;
-  speleo::test::write_file(
-      run_dir / "robots" / "1" / "stats.json",
-      R"({"bytes_published": 10, "baseline": {"change_sets_published": 1, "chunks_published": 1}})");
   speleo::test::write_file(run_dir / "mothership" / "baseline_occupied_keys.csv", "map,x,y,z\nfused,1,2\n");
   r = evaluate();
   EXPECT_NE(r.exit_code, 0);
