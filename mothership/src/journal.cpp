@@ -15,6 +15,7 @@
 #include "speleo/io/atomic_file.hpp"
 #include "speleo/io/crc32.hpp"
 #include "speleo/io/posix_file.hpp"
+#include "speleo/wire/little_endian.hpp"
 
 namespace speleo::mothership {
 namespace {
@@ -25,18 +26,9 @@ constexpr std::size_t kHeaderBytes = 16;
 constexpr std::size_t kRecordHeaderBytes = 8;
 constexpr std::size_t kPayloadFixedBytes = 4 + 8 + 8 + 8;
 
-/// Slicing-by-8 tables: t[0] is the byte-wise table, t[k][i] the CRC of byte i followed by k zero bytes.
-void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-void put_u64(std::vector<std::uint8_t>& out, std::uint64_t v) {
-  for (int i = 0; i < 8; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-[[nodiscard]] std::uint64_t get_le(const std::uint8_t* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < bytes; ++i) v |= static_cast<std::uint64_t>(p[i]) << (8 * i);
-  return v;
-}
+using wire::load_uint;
+using wire::put_u32;
+using wire::put_u64;
 
 using io::sys_error;
 using io::write_all;
@@ -82,7 +74,7 @@ Journal::Journal(const std::filesystem::path& path, bool sync, const Replay& rep
     report_.good_bytes = size_;
     return;
   }
-  if (std::memcmp(data, kMagic.data(), 4) != 0 || get_le(data + 4, 4) != kVersion) {
+  if (std::memcmp(data, kMagic.data(), 4) != 0 || load_uint(data + 4, 4) != kVersion) {
     ::close(fd_);
     throw std::runtime_error(path.string() + ": not a speleo mothership journal (bad magic or version)");
   }
@@ -93,8 +85,8 @@ Journal::Journal(const std::filesystem::path& path, bool sync, const Replay& rep
       report_.tail_problem = where + ": torn record header";
       break;
     }
-    const std::uint64_t len = get_le(data + at, 4);
-    const auto crc = static_cast<std::uint32_t>(get_le(data + at + 4, 4));
+    const std::uint64_t len = load_uint(data + at, 4);
+    const auto crc = static_cast<std::uint32_t>(load_uint(data + at + 4, 4));
     if (len > bytes.size() - at - kRecordHeaderBytes) {
       report_.tail_problem = where + ": torn payload (" + std::to_string(len) + " bytes announced)";
       break;
@@ -114,10 +106,10 @@ Journal::Journal(const std::filesystem::path& path, bool sync, const Replay& rep
       break;
     }
     JournalRecord rec;
-    rec.robot_id = static_cast<std::uint32_t>(get_le(payload.data(), 4));
-    rec.sequence_number = get_le(payload.data() + 4, 8);
-    rec.stamp_ns = get_le(payload.data() + 12, 8);
-    rec.bytes_received = get_le(payload.data() + 20, 8);
+    rec.robot_id = static_cast<std::uint32_t>(load_uint(payload.data(), 4));
+    rec.sequence_number = load_uint(payload.data() + 4, 8);
+    rec.stamp_ns = load_uint(payload.data() + 12, 8);
+    rec.bytes_received = load_uint(payload.data() + 20, 8);
     rec.keyframe = std::move(*kf.value);
     if (replay) replay(rec);
     ++report_.records;

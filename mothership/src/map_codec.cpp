@@ -11,6 +11,7 @@
 #include <stdexcept>
 
 #include "speleo/gmm/compact_codec.hpp"
+#include "speleo/wire/little_endian.hpp"
 
 namespace speleo::mothership {
 namespace {
@@ -18,13 +19,8 @@ namespace {
 constexpr std::array<std::uint8_t, 4> kMagic = {'S', 'G', 'M', 'P'};
 constexpr std::size_t kHeaderBytes = 16;
 
-void put_u32(std::vector<std::uint8_t>& out, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-[[nodiscard]] std::uint32_t get_u32(const std::uint8_t* p) {
-  return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
-         (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
-}
+using wire::load_u32;
+using wire::put_u32;
 
 [[nodiscard]] std::uint64_t coarse_key(const Eigen::Vector3f& m) {
   const auto c = [](float v) {
@@ -80,8 +76,8 @@ MapDecodeResult decode_map_sgmm(std::span<const std::uint8_t> bytes) {
     r.error = "bad magic, version or flags";
     return r;
   }
-  const std::uint32_t blocks = get_u32(bytes.data() + 8);
-  const std::uint32_t total = get_u32(bytes.data() + 12);
+  const std::uint32_t blocks = load_u32(bytes.data() + 8);
+  const std::uint32_t total = load_u32(bytes.data() + 12);
   std::vector<gmm::Gaussian> all;
   std::uint32_t support = 0;
   std::size_t at = kHeaderBytes;
@@ -90,8 +86,8 @@ MapDecodeResult decode_map_sgmm(std::span<const std::uint8_t> bytes) {
       r.error = "block " + std::to_string(b) + ": truncated";
       return r;
     }
-    const float weight = std::bit_cast<float>(get_u32(bytes.data() + at));
-    const std::uint32_t n = get_u32(bytes.data() + at + 4);
+    const float weight = std::bit_cast<float>(load_u32(bytes.data() + at));
+    const std::uint32_t n = load_u32(bytes.data() + at + 4);
     at += 8;
     if (!std::isfinite(weight) || weight < 0.0f || n > bytes.size() - at) {
       r.error = "block " + std::to_string(b) + ": bad weight or length";

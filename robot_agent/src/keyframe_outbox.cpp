@@ -16,6 +16,7 @@
 #include "speleo/idl/speleoPubSubTypes.h"
 #include "speleo/io/crc32.hpp"
 #include "speleo/io/posix_file.hpp"
+#include "speleo/wire/little_endian.hpp"
 
 namespace speleo::robot_agent {
 namespace {
@@ -26,14 +27,8 @@ constexpr std::size_t kHeaderBytes = 16;
 constexpr std::size_t kRecordHeaderBytes = 8;
 constexpr std::uint32_t kMaxPayloadBytes = 1u << 20;  // a keyframe is < 64 KB (speleo.idl bounds)
 
-void put_u32(std::uint8_t* p, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-[[nodiscard]] std::uint32_t get_u32(const std::uint8_t* p) {
-  std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
-  return v;
-}
+using wire::load_u32;
+using wire::store_u32;
 
 using io::sys_error;
 using io::write_all;
@@ -95,8 +90,8 @@ KeyframeOutbox::~KeyframeOutbox() {
 void KeyframeOutbox::write_header() {
   std::array<std::uint8_t, kHeaderBytes> header{};
   std::copy(kMagic.begin(), kMagic.end(), header.begin());
-  put_u32(header.data() + 4, kVersion);
-  put_u32(header.data() + 8, robot_id_);
+  store_u32(header.data() + 4, kVersion);
+  store_u32(header.data() + 8, robot_id_);
   if (!write_all(fd_, header.data(), header.size()))
     throw std::runtime_error(sys_error(path_, "write header"));
   if (sync_ && ::fdatasync(fd_) != 0) throw std::runtime_error(sys_error(path_, "fdatasync"));
@@ -110,13 +105,13 @@ void KeyframeOutbox::check_header(std::uint64_t file_size) const {
       read_at(fd_, header.data(), header.size(), 0) != static_cast<ssize_t>(kHeaderBytes) ||
       !std::equal(kMagic.begin(), kMagic.end(), header.begin()))
     throw std::runtime_error(path_.string() + ": header: not a keyframe outbox (magic SPLO)");
-  if (get_u32(header.data() + 4) != kVersion)
+  if (load_u32(header.data() + 4) != kVersion)
     throw std::runtime_error(path_.string() +
-                             ": header.version: " + std::to_string(get_u32(header.data() + 4)) +
+                             ": header.version: " + std::to_string(load_u32(header.data() + 4)) +
                              ", expected " + std::to_string(kVersion));
-  if (get_u32(header.data() + 8) != robot_id_)
+  if (load_u32(header.data() + 8) != robot_id_)
     throw std::runtime_error(path_.string() +
-                             ": header.robot_id: " + std::to_string(get_u32(header.data() + 8)) +
+                             ": header.robot_id: " + std::to_string(load_u32(header.data() + 8)) +
                              ", this robot is " + std::to_string(robot_id_));
 }
 
@@ -125,12 +120,12 @@ std::string KeyframeOutbox::read_record(std::uint64_t offset, speleo::Keyframe& 
   std::array<std::uint8_t, kRecordHeaderBytes> rh{};
   if (read_at(fd_, rh.data(), rh.size(), offset) != static_cast<ssize_t>(kRecordHeaderBytes))
     return "torn record header";
-  const std::uint32_t n = get_u32(rh.data());
+  const std::uint32_t n = load_u32(rh.data());
   if (n == 0 || n > kMaxPayloadBytes) return "record length " + std::to_string(n) + " out of range";
   std::vector<std::uint8_t> payload(n);
   if (read_at(fd_, payload.data(), n, offset + kRecordHeaderBytes) != static_cast<ssize_t>(n))
     return "torn record";
-  if (io::crc32({payload.data(), static_cast<std::size_t>(n)}) != get_u32(rh.data() + 4))
+  if (io::crc32({payload.data(), static_cast<std::size_t>(n)}) != load_u32(rh.data() + 4))
     return "CRC mismatch";
   if (!deserialize(payload, msg)) return "record does not deserialize";
   if (msg.robot_id() != robot_id_) return "record of robot " + std::to_string(msg.robot_id());
@@ -170,8 +165,8 @@ void KeyframeOutbox::read_back() {
 bool KeyframeOutbox::append(const speleo::Keyframe& msg, std::string& error) {
   std::vector<std::uint8_t> record(kRecordHeaderBytes);
   const std::vector<std::uint8_t> payload = serialize(msg);
-  put_u32(record.data(), static_cast<std::uint32_t>(payload.size()));
-  put_u32(record.data() + 4, io::crc32(payload));
+  store_u32(record.data(), static_cast<std::uint32_t>(payload.size()));
+  store_u32(record.data() + 4, io::crc32(payload));
   record.insert(record.end(), payload.begin(), payload.end());
   const auto cut_back = [&](const std::string& step) {
     error = sys_error(path_, step);

@@ -6,6 +6,8 @@
 #include <array>
 #include <cstddef>
 
+#include "speleo/wire/little_endian.hpp"
+
 namespace speleo::io {
 namespace {
 
@@ -24,10 +26,7 @@ using Tables = std::array<std::array<std::uint32_t, 256>, 8>;
   return t;
 }
 
-[[nodiscard]] std::uint32_t le32(const std::uint8_t* p) {
-  return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8) |
-         (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
-}
+using wire::load_u32;
 
 }  // namespace
 
@@ -37,8 +36,8 @@ std::uint32_t crc32(std::span<const std::uint8_t> bytes) {
   const std::uint8_t* p = bytes.data();
   std::size_t n = bytes.size();
   for (; n >= 8; n -= 8, p += 8) {  // eight bytes per step (records are a few kB)
-    const std::uint32_t lo = c ^ le32(p);
-    const std::uint32_t hi = le32(p + 4);
+    const std::uint32_t lo = c ^ load_u32(p);
+    const std::uint32_t hi = load_u32(p + 4);
     c = t[7][lo & 0xFFu] ^ t[6][(lo >> 8) & 0xFFu] ^ t[5][(lo >> 16) & 0xFFu] ^ t[4][lo >> 24] ^
         t[3][hi & 0xFFu] ^ t[2][(hi >> 8) & 0xFFu] ^ t[1][(hi >> 16) & 0xFFu] ^ t[0][hi >> 24];
   }

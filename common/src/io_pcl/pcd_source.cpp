@@ -12,6 +12,7 @@
 
 #include "cloud_sources.hpp"
 #include "speleo/io/read_error.hpp"
+#include "speleo/wire/little_endian.hpp"
 
 namespace speleo::io::detail {
 namespace {
@@ -242,17 +243,13 @@ void check_binary_body(const std::filesystem::path& path, std::ifstream& in, con
   }
   // binary_compressed: uint32 compressed size, uint32 uncompressed size, then LZF data.
   if (available < 8) throw ReadError(path, "data: truncated: no compressed-size words after the header");
-  unsigned char words[8];
+  std::uint8_t words[8];
   in.clear();
   in.seekg(static_cast<std::streamoff>(h.data_offset));
   if (!in.read(reinterpret_cast<char*>(words), 8))
     throw ReadError(path, "data: cannot read the compressed-size words");
-  auto le32 = [](const unsigned char* b) {
-    return std::uint64_t{b[0]} | (std::uint64_t{b[1]} << 8) | (std::uint64_t{b[2]} << 16) |
-           (std::uint64_t{b[3]} << 24);
-  };
-  const std::uint64_t compressed = le32(words);
-  const std::uint64_t uncompressed = le32(words + 4);
+  const std::uint64_t compressed = wire::load_u32(words);
+  const std::uint64_t uncompressed = wire::load_u32(words + 4);
   if (uncompressed != expected) {
     throw ReadError(path, "data: uncompressed size " + std::to_string(uncompressed) +
                               " differs from POINTS x point size " + std::to_string(expected));
