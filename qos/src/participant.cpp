@@ -25,7 +25,11 @@ Participant::Participant(const ParticipantOptions& options, const std::filesyste
     };
   }
   const DomainParticipantQos qos = make_participant_qos(built);
-  participant_ = DomainParticipantFactory::get_instance()->create_participant(options_.domain_id, qos);
+  if (options_.discovery_server) {
+    server_watch_ = std::make_unique<ServerWatch>(discovery_server_prefix(*options_.discovery_server));
+  }
+  participant_ = DomainParticipantFactory::get_instance()->create_participant(
+      options_.domain_id, qos, server_watch_.get(), StatusMask::none());
   if (participant_ == nullptr) {
     throw std::runtime_error("dds: could not create a participant in domain " +
                              std::to_string(options_.domain_id) + " over " +

@@ -67,9 +67,7 @@ void add_udp_transport(const ParticipantOptions& options, DomainParticipantQos& 
 void make_discovery_client(const DiscoveryServerOptions& server, DomainParticipantQos& qos) {
   using eprosima::fastrtps::rtps::DiscoveryProtocol_t;
   eprosima::fastdds::rtps::RemoteServerAttributes remote;
-  if (!eprosima::fastdds::rtps::get_server_client_default_guidPrefix(static_cast<int>(server.server_id),
-                                                                     remote.guidPrefix))
-    refuse("dds.discovery.server_id", "no default GUID prefix for " + std::to_string(server.server_id));
+  remote.guidPrefix = discovery_server_prefix(server);
   eprosima::fastrtps::rtps::Locator_t locator;
   eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, server.address);
   locator.port = server.port;
@@ -86,6 +84,14 @@ void add_shm_transport(const TransportOptions& t, DomainParticipantQos& qos) {
 }
 
 }  // namespace
+
+eprosima::fastrtps::rtps::GuidPrefix_t discovery_server_prefix(const DiscoveryServerOptions& server) {
+  eprosima::fastrtps::rtps::GuidPrefix_t prefix;
+  if (!eprosima::fastdds::rtps::get_server_client_default_guidPrefix(static_cast<int>(server.server_id),
+                                                                     prefix))
+    refuse("dds.discovery.server_id", "no default GUID prefix for " + std::to_string(server.server_id));
+  return prefix;
+}
 
 TransportKind parse_transport_kind(std::string_view text) {
   if (text == "udp") return TransportKind::kUdp;

@@ -28,11 +28,10 @@ KeyframePublisher::KeyframePublisher(qos::Participant& participant, const Keyfra
     throw std::invalid_argument("keyframe publisher: use_link_budget needs a participant with a link budget");
   Topic& topic =
       participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
+  topic_ = &topic;
   publisher_ = participant_.get().create_publisher(PUBLISHER_QOS_DEFAULT);
   if (publisher_ == nullptr) throw std::runtime_error("keyframe publisher: could not create the publisher");
-  DataWriterQos wqos = qos::writer_qos(*publisher_, idl::kKeyframes.writer_profile);
-  if (options_.use_link_budget) qos::use_link_budget(wqos);
-  writer_ = publisher_->create_datawriter(&topic, wqos, &listener_);
+  writer_ = create_writer();
   if (writer_ == nullptr) {
     participant_.get().delete_publisher(publisher_);
     throw std::runtime_error("keyframe publisher: could not create the data writer (profile " +
@@ -42,10 +41,7 @@ KeyframePublisher::KeyframePublisher(qos::Participant& participant, const Keyfra
     if (options_.pacing) {
       pacer_ = std::make_unique<qos::LinkPacer>(*options_.pacing);  // throws on bad options
       shaper_ = participant_.shaper();
-      if (shaper_ != nullptr) {
-        const auto& id = writer_->guid().entityId.value;
-        shaper_->shape_writer({id[0], id[1], id[2], id[3]});
-      }
+      shape(writer_);
     }
     if (!options_.outbox.empty()) open_outbox();  // replayed samples wait in queue_ when paced
   } catch (...) {
@@ -54,6 +50,41 @@ KeyframePublisher::KeyframePublisher(qos::Participant& participant, const Keyfra
     throw;
   }
   if (pacer_) sender_ = std::thread([this] { send_loop(); });
+}
+
+DataWriter* KeyframePublisher::create_writer() {
+  DataWriterQos wqos = qos::writer_qos(*publisher_, idl::kKeyframes.writer_profile);
+  if (options_.use_link_budget) qos::use_link_budget(wqos);
+  return publisher_->create_datawriter(topic_, wqos, &listener_);
+}
+
+void KeyframePublisher::shape(const DataWriter* writer) {
+  if (shaper_ == nullptr) return;
+  const auto& id = writer->guid().entityId.value;
+  shaper_->shape_writer({id[0], id[1], id[2], id[3]});
+}
+
+std::size_t KeyframePublisher::renew_writer() {
+  {
+    const std::lock_guard lock(writer_mutex_);
+    DataWriter* fresh = create_writer();
+    if (fresh == nullptr) {
+      std::cerr << "keyframe publisher: could not create a new data writer; keeping the old one" << std::endl;
+      return 0;
+    }
+    shape(fresh);
+    if (publisher_->delete_datawriter(writer_) != ReturnCode_t::RETCODE_OK)
+      std::cerr << "keyframe publisher: the old data writer could not be deleted" << std::endl;
+    writer_ = fresh;
+  }
+  if (pacer_) {
+    // Every sample still queued is in history_ too: the whole history goes out again, in order, once.
+    const std::lock_guard lock(queue_mutex_);
+    queue_.clear();
+  }
+  for (const speleo::Keyframe& msg : history_) (void)enqueue_or_write(msg);  // a failed write is counted
+  ++renewals_;
+  return history_.size();
 }
 
 void KeyframePublisher::open_outbox() {
@@ -65,6 +96,7 @@ void KeyframePublisher::open_outbox() {
   // A restart: what the last run published goes out again (transient-local history, so late readers get it
   // too); receivers drop what they hold by (robot_id, sequence_number).
   for (const speleo::Keyframe& msg : outbox_->replayed()) {
+    history_.push_back(msg);
     (void)enqueue_or_write(msg);  // a failed write is counted
     ++replayed_;
   }
@@ -101,6 +133,7 @@ bool KeyframePublisher::publish_message(const speleo::Keyframe& msg) {
                 << " published without it; further failures only counted)" << std::endl;
     }
   }
+  history_.push_back(msg);
   return enqueue_or_write(msg);
 }
 
@@ -167,11 +200,18 @@ void KeyframePublisher::write_shaped(const speleo::Keyframe& msg) {
 }
 
 bool KeyframePublisher::write_now(const speleo::Keyframe& msg) {
+  const std::lock_guard lock(writer_mutex_);
   // write() takes a non-const pointer but does not modify the sample.
   if (!writer_->write(const_cast<speleo::Keyframe*>(&msg))) {
     ++failures_;
     return false;
   }
+  if (written_any_ && msg.sequence_number() <= last_written_) {
+    ++rewritten_;  // renew_writer(): a keyframe already published
+    return true;
+  }
+  written_any_ = true;
+  last_written_ = msg.sequence_number();
   ++published_;
   bytes_ += speleo::Keyframe::getCdrSerializedSize(msg) + 4;  // + encapsulation header
   return true;
@@ -185,6 +225,8 @@ KeyframePublisherStats KeyframePublisher::stats() const {
   s.replayed = replayed_;
   s.outbox_records = outbox_records_;
   s.outbox_failures = outbox_failures_;
+  s.writer_renewals = renewals_;
+  s.rewritten = rewritten_;
   if (pacer_) {
     {
       const std::lock_guard lock(queue_mutex_);

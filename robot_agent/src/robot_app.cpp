@@ -263,6 +263,7 @@ int RobotApp::run(bool exit_when_settled) {
       const auto now = Clock::now();
       if (now >= next_status) {
         watch_peer_stalls();
+        renew_after_server_return();
         publish_status();
         io::write_file_atomic(options_.output_dir / "stats.json", stats_json());  // live view, 1 Hz
         next_status += std::chrono::seconds(1);
@@ -439,6 +440,18 @@ void RobotApp::watch_peer_stalls() {
   keyframes_in_->recreate_reader();
 }
 
+void RobotApp::renew_after_server_return() {
+  const qos::ServerWatch* watch = participant_->server_watch();
+  if (watch == nullptr || watch->returns() == server_returns_seen_) return;
+  server_returns_seen_ = watch->returns();
+  // The peers re-matched this robot's writer from scratch while it kept its old proxies of their readers
+  // (server_watch.hpp): a new writer, and the history again, leave no stale proxy on either side.
+  const std::size_t n = keyframes_out_->renew_writer();
+  std::cout << "robot " << options_.robot_id << ": the discovery server is back after a loss ("
+            << watch->losses() << " so far): renewed the keyframe writer, " << n << " keyframes written again"
+            << std::endl;
+}
+
 bool RobotApp::settled() const {
   const std::lock_guard lock(peers_mutex_);
   for (const auto& [id, p] : peers_) {
@@ -589,6 +602,10 @@ std::string RobotApp::stats_json() const {
       {"bytes_published", ks.bytes_published},
       {"keyframe_write_failures", ks.write_failures},
       {"keyframes_replayed", ks.replayed},
+      {"keyframe_writer_renewals", ks.writer_renewals},
+      {"keyframes_rewritten", ks.rewritten},
+      {"discovery_server_losses",
+       participant_ && participant_->server_watch() ? participant_->server_watch()->losses() : 0},
       {"outbox",
        {{"file", "outbox.sgo"}, {"records", ks.outbox_records}, {"append_failures", ks.outbox_failures}}},
       {"peer_keyframes_received", rs.received},

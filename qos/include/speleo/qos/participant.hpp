@@ -15,6 +15,7 @@
 #include "speleo/qos/link_shaper.hpp"
 #include "speleo/qos/participant_options.hpp"
 #include "speleo/qos/profiles.hpp"
+#include "speleo/qos/server_watch.hpp"
 
 namespace speleo::qos {
 
@@ -34,6 +35,8 @@ class Participant {
   /// The link shaper under the UDP transport when the link budget says pacing.shape_datagrams; null
   /// otherwise. The map writer registers itself with it (LinkShaper::shape_writer).
   [[nodiscard]] LinkShaper* shaper() const { return shaper_.get(); }
+  /// The discovery server's losses and returns when this participant is its client; null otherwise.
+  [[nodiscard]] const ServerWatch* server_watch() const { return server_watch_.get(); }
 
   /// @brief The topic @p topic_name of type @p type, registering the type and creating the topic the first
   /// time. @throws std::runtime_error when Fast DDS refuses.
@@ -42,7 +45,8 @@ class Participant {
 
  private:
   ParticipantOptions options_;
-  std::shared_ptr<LinkShaper> shaper_;  // before the participant: its thread sends through it
+  std::shared_ptr<LinkShaper> shaper_;         // before the participant: its thread sends through it
+  std::unique_ptr<ServerWatch> server_watch_;  // the participant's listener: outlives it
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   std::mutex topics_mutex_;
   std::map<std::string, eprosima::fastdds::dds::Topic*> topics_;

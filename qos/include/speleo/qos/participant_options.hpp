@@ -14,6 +14,7 @@
 
 #include <fastdds/dds/domain/qos/DomainParticipantQos.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/rtps/common/GuidPrefix_t.hpp>
 #include <fastdds/rtps/flowcontrol/FlowControllerDescriptor.hpp>
 
 #include "speleo/qos/link_pacer.hpp"
@@ -124,6 +125,11 @@ struct DiscoveryServerOptions {
                                                             std::uint32_t server_id = 0);
 /// "ADDR:PORT".
 [[nodiscard]] std::string to_string(const DiscoveryServerOptions& server);
+
+/// The GUID prefix of the server @p server names (Fast DDS's default schema for its server_id).
+/// @throws std::invalid_argument naming dds.discovery.server_id when it has none.
+[[nodiscard]] eprosima::fastrtps::rtps::GuidPrefix_t discovery_server_prefix(
+    const DiscoveryServerOptions& server);
 
 /// @brief Everything a participant needs.
 struct ParticipantOptions {

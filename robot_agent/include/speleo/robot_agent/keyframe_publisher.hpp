@@ -56,6 +56,8 @@ struct KeyframePublisherStats {
   std::uint64_t replayed = 0;          ///< outbox records written again at start (counted in published too)
   std::uint64_t outbox_records = 0;    ///< records in the outbox now
   std::uint64_t outbox_failures = 0;   ///< appends that failed (the sample was still written to DDS)
+  std::uint64_t writer_renewals = 0;   ///< renew_writer() calls that made a new writer
+  std::uint64_t rewritten = 0;         ///< samples written again by those renewals (not in published)
   qos::WriterEvents events;
 };
 
@@ -85,6 +87,13 @@ class KeyframePublisher {
   [[nodiscard]] const std::vector<speleo::Keyframe>& replayed() const;
   void release_replayed();
 
+  /// @brief Replaces the DataWriter by a new one (a new GUID: every reader matches it from scratch, neither
+  /// side keeps a proxy of the old one) and writes the whole history again through it, in order (receivers
+  /// drop what they hold by robot id and sequence number). For the return of a discovery server after an
+  /// outage longer than the leases (qos/server_watch.hpp). Call it from the publishing thread. Returns the
+  /// number of samples written again (0 when no new writer could be made: the old one is kept).
+  std::size_t renew_writer();
+
   /// The sequence number publish() will use next.
   [[nodiscard]] std::uint64_t next_sequence_number() const { return next_sequence_; }
   [[nodiscard]] KeyframePublisherStats stats() const;
@@ -101,7 +110,14 @@ class KeyframePublisher {
   KeyframePublisherOptions options_;
   qos::CountingWriterListener listener_;  // declared before the entities: it must outlive the writer
   eprosima::fastdds::dds::Publisher* publisher_ = nullptr;
-  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;
+  eprosima::fastdds::dds::Topic* topic_ = nullptr;
+  eprosima::fastdds::dds::DataWriter* writer_ = nullptr;  // replaced by renew_writer() under writer_mutex_
+  std::mutex writer_mutex_;
+  bool written_any_ = false;        // under writer_mutex_: a sample was written,
+  std::uint64_t last_written_ = 0;  // and the highest sequence number written (rewrites are not published)
+  std::vector<speleo::Keyframe> history_;  // every message written, in order (the publishing thread's)
+  std::atomic<std::uint64_t> renewals_{0};
+  std::atomic<std::uint64_t> rewritten_{0};
   // Atomic so stats() may be read from another thread than the one publishing.
   std::atomic<std::uint64_t> next_sequence_{0};
   std::atomic<std::uint64_t> published_{0};
@@ -114,6 +130,8 @@ class KeyframePublisher {
   std::atomic<std::uint64_t> outbox_failures_{0};
 
   void open_outbox();  ///< opens options_.outbox and writes its records again
+  [[nodiscard]] eprosima::fastdds::dds::DataWriter* create_writer();  ///< on topic_, with listener_
+  void shape(const eprosima::fastdds::dds::DataWriter* writer);       ///< registers it with shaper_
   [[nodiscard]] bool enqueue_or_write(const speleo::Keyframe& msg);
   [[nodiscard]] bool write_now(const speleo::Keyframe& msg);
   void send_loop();

@@ -107,6 +107,8 @@ class RobotApp {
   void on_peer_change(std::uint32_t peer, PeerChange change);
   /// Main thread, about once a second: recreates the keyframe reader when a peer is stalled.
   void watch_peer_stalls();
+  /// When the discovery server came back after a loss: renews the keyframe writer (main thread).
+  void renew_after_server_return();
   void publish_status();
   void odometry_loop();
   [[nodiscard]] bool settled() const;
@@ -162,6 +164,7 @@ class RobotApp {
   std::atomic<std::uint64_t> status_published_{0};
   /// Fed from DDS threads, asked by the main thread (thread-safe itself); null when the watch is off.
   std::unique_ptr<qos::StallWatch> stall_watch_;
+  std::uint64_t server_returns_seen_ = 0;  ///< main thread: returns of the discovery server acted on
 
   // DDS entities, in creation order (destroyed in reverse).
   std::unique_ptr<qos::Participant> participant_;
