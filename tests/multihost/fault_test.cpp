@@ -3,8 +3,8 @@
 /// own network namespaces, discovery through the discovery server, the robot on a 0.25 Mbit/s tbf link.
 /// - 10 % packet loss and 200 ms delay each way (speleo-link-forwarder, tests/multihost/loss-mission.yaml,
 ///   domain 121): every keyframe the robot published reaches the mothership, once.
-/// - a 60 s outage (the robot's link down, outage-mission.yaml, domain 124; DISABLED: the same with a second
-///   robot beside it, outage-peer-mission.yaml, domain 123): nothing
+/// - a 60 s outage (the robot's link down, outage-mission.yaml, domain 124; and the same with a second robot
+///   beside it, outage-peer-mission.yaml, domain 123): nothing
 ///   reaches the mothership while it lasts, the robot's writer keeps every keyframe (no write failure), and
 ///   the queue drains after: the mothership ends with every keyframe of both robots, once, and robot 2 with
 ///   every one of robot 1's applied once.
@@ -104,96 +104,85 @@ TEST(LinkFault, TenPercentLossAnd200msDelayLoseNoKeyframe) {
   return s["peers"][std::to_string(peer)];
 }
 
+/// What the robots' and the mothership's counters said when a 60 s outage of robot 1's link began and ended.
+struct Outage {
+  MissionProgress at_start, at_end;
+};
+
+/// Once the mothership has fused a few of robot 1's keyframes (discovery and matching done), takes robot 1's
+/// link down for 60 s and up again; checks that nothing crossed it meanwhile and that robot 1 kept
+/// publishing.
+Outage outage_of_robot1(const NetnsLab& lab, ChildProcess& mission, const std::filesystem::path& out,
+                        const std::vector<std::uint32_t>& robots) {
+  MissionProgress p;
+  const bool ready = poll_until(
+      [&] {
+        p = read_progress(out, robots);
+        return p.fused.count(1) && p.fused.at(1) >= 3;
+      },
+      std::chrono::seconds(60));
+  EXPECT_TRUE(ready) << p.describe() << "\n" << mission.output();
+  if (!ready) return {};
+  lab.link("robot1", false);
+  const auto outage_end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  // Let the 3 s lease and the in-flight samples settle, then the mothership must hear nothing more.
+  std::this_thread::sleep_for(std::chrono::seconds(5));  // part of the outage, not a wait for a result
+  Outage o;
+  o.at_start = read_progress(out, robots);
+  std::this_thread::sleep_until(outage_end);  // the outage itself: 60 s with the link down
+  o.at_end = read_progress(out, robots);
+  lab.link("robot1", true);
+  EXPECT_EQ(o.at_end.fused.at(1), o.at_start.fused.at(1)) << "keyframes crossed a link that was down";
+  EXPECT_GT(o.at_end.published.at(1), o.at_end.fused.at(1))
+      << "the robot published nothing during the outage: " << o.at_end.describe();
+  return o;
+}
+
 // A 60 s outage is longer than every discovery lease (3 s): the server drops the robot and tells the
-// mothership, which drops the robot's writer, but nobody can tell the robot, which keeps its old proxy of the
-// mothership's reader. When the link comes back and a heartbeat beats the mothership's initial ACKNACK
-// (3 runs in 4 here), the mothership asks again for the keyframes it had before the outage and the robot's
-// old proxy ignores it: the reader never delivers another sample (qos/stall_detector.hpp). The mothership's
-// stall watch (dds.stall_timeout_s, 10 s by default) recreates its keyframe reader then; the test's oracle
-// is only the outcome, every keyframe once, and it prints how often the watch acted.
+// mothership, which drops the robot's writer, but nobody tells the robot, which keeps its old proxy of the
+// mothership's reader (a Fast DDS 2.9 discovery client checks only its server's lease: qos/server_watch.hpp).
+// When the link comes back and a heartbeat beats the mothership's initial ACKNACK, the mothership asks again
+// for the keyframes it had before the outage and the robot's old proxy ignores it: the reader never delivers
+// another sample. Two defences: the robot renews its keyframe writer when its discovery server comes back
+// after a loss (KeyframePublisher::renew_writer: a new GUID, the history written again), and the
+// mothership's stall watch (dds.stall_timeout_s, 10 s) recreates its keyframe reader if a robot's status
+// still reports more than it holds. The test's oracle is only the outcome, every keyframe once; it prints
+// how often each defence acted.
 TEST(LinkFault, SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
   if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
   ScratchDir dir;
   const NetnsLab lab("spl124", "10.77.124", {"robot1:11:250kbit", "mothership:20"});
   const std::filesystem::path out = dir / "mission";
   auto mission = start_mission(multihost_mission("outage-mission.yaml"), out);
-  // The outage starts once the mothership has fused a few keyframes (so discovery and matching are done).
-  MissionProgress p;
-  ASSERT_TRUE(poll_until(
-      [&] {
-        p = read_progress(out, kRobots);
-        return p.fused.count(1) && p.fused.at(1) >= 3;
-      },
-      std::chrono::seconds(60)))
-      << p.describe() << "\n"
-      << mission->output();
-  lab.link("robot1", false);
-  const auto outage_end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  // Let the 3 s lease and the in-flight samples settle, then the mothership must hear nothing more.
-  std::this_thread::sleep_for(std::chrono::seconds(5));  // part of the outage, not a wait for a result
-  const MissionProgress at_start = read_progress(out, kRobots);
-  std::this_thread::sleep_until(outage_end);  // the outage itself: 60 s with the link down
-  const MissionProgress at_end = read_progress(out, kRobots);
-  lab.link("robot1", true);
-  EXPECT_EQ(at_end.fused.at(1), at_start.fused.at(1)) << "keyframes crossed a link that was down";
-  EXPECT_GT(at_end.published.at(1), at_end.fused.at(1))
-      << "the robot published nothing during the outage: " << at_end.describe();
+  const Outage o = outage_of_robot1(lab, *mission, out, kRobots);
+  if (HasFailure()) return;
   finish(*mission, out, std::chrono::seconds(120));
   expect_every_keyframe_once(out, kRobots);
   const nlohmann::json summary = read_json_file(out / "mothership" / "summary.json");
-  std::cout << "outage: at its start " << at_start.describe() << "at its end " << at_end.describe()
+  const nlohmann::json r1 = read_json_file(out / "robots" / "1" / "stats.json");
+  std::cout << "outage: at its start " << o.at_start.describe() << "at its end " << o.at_end.describe()
             << "; mothership service " << summary["service"].dump() << ", dds " << summary["dds"].dump()
-            << std::endl;
+            << "; robot 1: keyframe_writer_renewals " << r1["keyframe_writer_renewals"]
+            << ", keyframes_rewritten " << r1["keyframes_rewritten"] << std::endl;
 }
 
-// DISABLED (2026-12-20, session 6): the same outage with a second robot beside robot 1
-// (outage-peer-mission.yaml, domain 123). Its first run (in the suite, while another checkout ran a test
-// with the same namespace names, so perhaps disturbed) failed: the mothership recreated its keyframe reader
-// twice ("no keyframe for 10 s from robot 1 (reports 36 published, 3 held)") and still held 3 of robot 1's
-// 36, while the new readers did get robot 2's whole history again (11 duplicates); robot 2 applied 20 of
-// robot 1's 36. Run alone it passed, but the mothership needed 5 recreations (50 s): a recreated reader is
-// often not served either, so robot 1 probably does not learn of it for a while (EDP through the server
-// after the same outage). With the watches' back-off (qos/stall_watch.hpp) it passed alone in 130 s with 2
-// mothership recreations, and in 98-147 s in four runs of the robots' back-off: enable it once it is
-// reliably well inside its 120 s drain. Next: log robot 1's keyframe writer's on_publication_matched (does it
-// match the new reader GUIDs, and when?) and capture the EDP traffic after link-up (tcpdump in spl123-br).
-// Run it with
-//   build/tests/multihost/test_multihost_fault --gtest_also_run_disabled_tests --gtest_filter='*Peer*'
-// A 60 s outage is longer than every discovery lease (3 s): the server drops the robot and tells the
-// mothership and robot 2, which drop robot 1's writer, but nobody can tell robot 1, which keeps its old
-// proxies of their readers. When the link comes back and a heartbeat beats a reader's initial ACKNACK (about
-// 2 runs in 3 here), that reader asks again for the keyframes it had before the outage and robot 1's old
-// proxy ignores it: the reader never delivers another sample (qos/stall_detector.hpp). The stall watches of
-// the mothership (mothership.stall_timeout_s) and of robot 2 (dds.peer_stall_timeout_s), 10 s each, recreate
-// their keyframe readers then; the test's oracle is only the outcome, every keyframe once at the mothership
-// and at robot 2, and it prints how often each watch acted.
-TEST(LinkFault, DISABLED_SixtySecondOutageWithAPeerRobotReachesTheMothershipAndThePeer) {
+// The same outage with a second robot beside robot 1 (outage-peer-mission.yaml, domain 123): robot 2's reader
+// of robot 1's keyframes meets the same re-match as the mothership's (robot 2's stall watch:
+// dds.peer_stall_timeout_s). This mission shapes robot 1's keyframe datagrams (link_budget.pacing unit
+// datagram): Fast DDS's flow controller charges a datagram sent to several unicast readers once
+// (RTPSMessageGroup counts a message's length once for all its destinations), so with a peer and the
+// mothership matched a robot draining its backlog after the outage put twice its 0.2 Mbit/s budget on its
+// 0.25 Mbit/s tbf link, overflowed the tbf queue, and recovered only through repairs and the stall watches
+// (103-138 s, 1-3 reader recreations in four runs, 2026-12-20); shaped, each datagram is charged to every
+// destination (90-97 s, no recreation in three runs).
+TEST(LinkFault, SixtySecondOutageWithAPeerRobotReachesTheMothershipAndThePeer) {
   if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
   ScratchDir dir;
   const NetnsLab lab("spl123", "10.77.123", {"robot1:11:250kbit", "robot2:12:250kbit", "mothership:20"});
   const std::filesystem::path out = dir / "mission";
   auto mission = start_mission(multihost_mission("outage-peer-mission.yaml"), out);
-  // The outage starts once the mothership has fused a few keyframes (so discovery and matching are done).
-  MissionProgress p;
-  ASSERT_TRUE(poll_until(
-      [&] {
-        p = read_progress(out, kOutageRobots);
-        return p.fused.count(1) && p.fused.at(1) >= 3;
-      },
-      std::chrono::seconds(60)))
-      << p.describe() << "\n"
-      << mission->output();
-  lab.link("robot1", false);
-  const auto outage_end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  // Let the 3 s lease and the in-flight samples settle, then the mothership must hear nothing more.
-  std::this_thread::sleep_for(std::chrono::seconds(5));  // part of the outage, not a wait for a result
-  const MissionProgress at_start = read_progress(out, kOutageRobots);
-  std::this_thread::sleep_until(outage_end);  // the outage itself: 60 s with the link down
-  const MissionProgress at_end = read_progress(out, kOutageRobots);
-  lab.link("robot1", true);
-  EXPECT_EQ(at_end.fused.at(1), at_start.fused.at(1)) << "keyframes crossed a link that was down";
-  EXPECT_GT(at_end.published.at(1), at_end.fused.at(1))
-      << "the robot published nothing during the outage: " << at_end.describe();
+  const Outage o = outage_of_robot1(lab, *mission, out, kOutageRobots);
+  if (HasFailure()) return;
   // Robot 2 ends with every keyframe robot 1 published, each applied once (duplicates dropped).
   const auto robot2_has_all = [&] {
     const nlohmann::json r1 = read_json_file(out / "robots" / "1" / "stats.json");
@@ -211,7 +200,8 @@ TEST(LinkFault, DISABLED_SixtySecondOutageWithAPeerRobotReachesTheMothershipAndT
   EXPECT_EQ(p1["distinct"].get<std::uint64_t>(), published1) << p1.dump();
   EXPECT_EQ(p1["sequence_gaps"].get<std::uint64_t>(), 0u) << p1.dump();
   const nlohmann::json summary = read_json_file(out / "mothership" / "summary.json");
-  std::cout << "outage: at its start " << at_start.describe() << "at its end " << at_end.describe()
+  std::cout << "outage: at its start " << o.at_start.describe() << "at its end " << o.at_end.describe()
+            << "; robot 1: keyframe_writer_renewals " << r1["keyframe_writer_renewals"]
             << "; mothership service " << summary["service"].dump() << ", dds " << summary["dds"].dump()
             << "; robot 2: peer 1 " << p1.dump() << ", keyframe_reader_recreations "
             << r2["keyframe_reader_recreations"] << std::endl;

@@ -20,7 +20,7 @@ hosts:
   robot1: {address: 10.77.123.11, netns: spl123-robot1}
   robot2: {address: 10.77.123.12, netns: spl123-robot2}
   mothership: {address: 10.77.123.20, netns: spl123-mothership}
-link_budget: {bytes_per_period: 2500, period_ms: 100}
+link_budget: {bytes_per_period: 2500, period_ms: 100, pacing: {unit: datagram, datagram_mtu_bytes: 800}}
 gmm: {components: 100, max_iterations: 30}
 keyframes: {lambda: 0.6}
 grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10.0, record_own_only: false}
