@@ -3,8 +3,9 @@
 
 #include "speleo/qos/security_options.hpp"
 
-#include <fstream>
 #include <stdexcept>
+
+#include "speleo/io/security_fields.hpp"
 
 namespace speleo::qos {
 namespace {
@@ -21,30 +22,11 @@ std::string file_uri(const std::filesystem::path& path) {
 }  // namespace
 
 std::vector<std::pair<std::string, std::filesystem::path>> SecurityOptions::files() const {
-  const std::filesystem::path id = folder / identity;
-  return {{"identity_ca", folder / "ca" / "identity_ca.pem"},
-          {"permissions_ca", folder / "ca" / "permissions_ca.pem"},
-          {"governance", folder / "governance.p7s"},
-          {"identity_certificate", id / "cert.pem"},
-          {"private_key", id / "key.pem"},
-          {"permissions", id / "permissions.p7s"}};
+  return io::security_files(folder, identity);
 }
 
 void SecurityOptions::validate() const {
-  if (!enabled) return;
-  if (folder.empty())
-    throw std::invalid_argument("dds.security.folder: must be set when security is enabled");
-  if (identity.empty())
-    throw std::invalid_argument("dds.security.identity: must be set when security is enabled");
-  if (identity.find('/') != std::string::npos || identity == "." || identity == "..")
-    throw std::invalid_argument("dds.security.identity: '" + identity + "' is not a plain name");
-  for (const auto& [what, path] : files()) {
-    std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
-      throw std::invalid_argument("dds.security: " + what + " file " + path.string() + " is missing");
-    if (!std::ifstream(path).good())
-      throw std::invalid_argument("dds.security: " + what + " file " + path.string() + " cannot be read");
-  }
+  io::check_security({enabled, folder, identity});
 }
 
 std::string robot_partition(std::uint32_t robot_id) {
