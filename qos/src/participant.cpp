@@ -25,7 +25,10 @@ Participant::Participant(const ParticipantOptions& options, const std::filesyste
     };
   }
   const DomainParticipantQos qos = make_participant_qos(built);
-  participant_ = DomainParticipantFactory::get_instance()->create_participant(options_.domain_id, qos);
+  // Bound partitions: the listener records every remote writer's partitions (only that callback: the
+  // mask keeps every status with the entities' own listeners).
+  participant_ = DomainParticipantFactory::get_instance()->create_participant(
+      options_.domain_id, qos, binds_robot_partitions() ? &writer_partitions_ : nullptr, StatusMask::none());
   if (participant_ == nullptr) {
     throw std::runtime_error("dds: could not create a participant in domain " +
                              std::to_string(options_.domain_id) + " over " +
@@ -37,6 +40,32 @@ Participant::~Participant() {
   if (shaper_) shaper_->stop();  // what is still queued is dropped; later datagrams pass straight through
   participant_->delete_contained_entities();
   DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+PublisherQos Participant::publisher_qos(std::string_view topic) const {
+  PublisherQos q = PUBLISHER_QOS_DEFAULT;
+  if (!binds_robot_partitions() || !is_robot_topic(topic)) return q;
+  if (!options_.robot_id)
+    throw std::invalid_argument(
+        std::string(topic) +
+        ": a robot topic's writer needs a robot participant (ParticipantOptions::robot_id)");
+  q.partition().push_back(robot_partition(*options_.robot_id).c_str());
+  return q;
+}
+
+SubscriberQos Participant::subscriber_qos(std::string_view topic) const {
+  SubscriberQos q = SUBSCRIBER_QOS_DEFAULT;
+  if (binds_robot_partitions() && is_robot_topic(topic)) q.partition().push_back(kAllRobotsPartition);
+  return q;
+}
+
+bool Participant::accepts(std::string_view topic, const SampleInfo& info, std::uint32_t robot_id) const {
+  if (!binds_robot_partitions() || !is_robot_topic(topic)) return true;
+  // This participant's own writers are not discovered: they publish in its own robot's partition.
+  const bool own = info.sample_identity.writer_guid().guidPrefix == participant_->guid().guidPrefix;
+  if (own ? options_.robot_id == robot_id : writer_partitions_.speaks_for(info, robot_id)) return true;
+  ++refused_unbound_;
+  return false;
 }
 
 Topic& Participant::topic(const std::string& topic_name, TypeSupport type) {

@@ -8,13 +8,21 @@
 #include <mutex>
 #include <string>
 
+#include <atomic>
+#include <cstdint>
+#include <string_view>
+
 #include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/qos/PublisherQos.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/qos/SubscriberQos.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
 
 #include "speleo/qos/link_shaper.hpp"
 #include "speleo/qos/participant_options.hpp"
 #include "speleo/qos/profiles.hpp"
+#include "speleo/qos/robot_partitions.hpp"
 
 namespace speleo::qos {
 
@@ -35,6 +43,24 @@ class Participant {
   /// otherwise. The map writer registers itself with it (LinkShaper::shape_writer).
   [[nodiscard]] LinkShaper* shaper() const { return shaper_.get(); }
 
+  /// True when robot topics are bound to per-robot partitions: with DDS Security on (robot_partitions.hpp).
+  [[nodiscard]] bool binds_robot_partitions() const { return options_.security.enabled; }
+  /// @brief The Publisher QoS of a writer on @p topic: partition robot_<options().robot_id> for a robot
+  /// topic when partitions are bound, the default otherwise.
+  /// @throws std::invalid_argument for a bound robot topic on a participant without a robot id.
+  [[nodiscard]] eprosima::fastdds::dds::PublisherQos publisher_qos(std::string_view topic) const;
+  /// @brief The Subscriber QoS of a reader on @p topic: partition robot_* for a robot topic when partitions
+  /// are bound, the default otherwise.
+  [[nodiscard]] eprosima::fastdds::dds::SubscriberQos subscriber_qos(std::string_view topic) const;
+  /// @brief Whether a sample on @p topic that says it is robot @p robot_id's may be taken as such: always
+  /// when partitions are not bound or the topic is not a robot topic; otherwise only when its writer
+  /// publishes in robot_<robot_id> (which the permissions allow only robot_<robot_id>'s identity). Each
+  /// refusal is counted (refused_unbound()).
+  [[nodiscard]] bool accepts(std::string_view topic, const eprosima::fastdds::dds::SampleInfo& info,
+                             std::uint32_t robot_id) const;
+  /// Samples accepts() refused, over every topic.
+  [[nodiscard]] std::uint64_t refused_unbound() const { return refused_unbound_.load(); }
+
   /// @brief The topic @p topic_name of type @p type, registering the type and creating the topic the first
   /// time. @throws std::runtime_error when Fast DDS refuses.
   [[nodiscard]] eprosima::fastdds::dds::Topic& topic(const std::string& topic_name,
@@ -42,6 +68,8 @@ class Participant {
 
  private:
   ParticipantOptions options_;
+  WriterPartitions writer_partitions_;  // the participant's listener when partitions are bound: outlives it
+  mutable std::atomic<std::uint64_t> refused_unbound_{0};
   std::shared_ptr<LinkShaper> shaper_;  // before the participant: its thread sends through it
   eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
   std::mutex topics_mutex_;

@@ -140,7 +140,11 @@ struct ParticipantOptions {
   double lease_duration_s = 3.0;
   double lease_announcement_s = 0.5;
   /// DDS Security (off by default): authentication, access control and encryption (security_options.hpp).
+  /// With it on, robot topics are bound to per-robot partitions (robot_partitions.hpp).
   SecurityOptions security;
+  /// A robot's participant: the robot it speaks for. With security on, its writers on robot topics publish
+  /// in partition robot_partition(*robot_id) (Participant::publisher_qos); unset for other services.
+  std::optional<std::uint32_t> robot_id;
   /// Benchmarks and tests: when set, the UDP transport descriptor built from `transport` is passed through
   /// this and the result is used instead (e.g. a ChainingTransport that counts the datagrams on the wire).
   std::function<std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface>(

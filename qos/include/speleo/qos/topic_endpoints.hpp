@@ -6,6 +6,7 @@
 #include <functional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -20,7 +21,8 @@
 namespace speleo::qos {
 
 /// @brief Publisher -> DataWriter for messages of type @p Msg (TypeSupport @p PubSubType) on @p info's
-/// topic with its writer profile. Throws when an entity is refused; deletes them in the destructor.
+/// topic with its writer profile, in the partition Participant::publisher_qos gives the topic. Throws when an
+/// entity is refused; deletes them in the destructor.
 template <typename Msg, typename PubSubType>
 class TopicWriter {
  public:
@@ -28,7 +30,7 @@ class TopicWriter {
     auto& dp = participant_.get();
     eprosima::fastdds::dds::Topic& topic =
         participant_.topic(std::string(info.topic), eprosima::fastdds::dds::TypeSupport(new PubSubType()));
-    publisher_ = dp.create_publisher(eprosima::fastdds::dds::PUBLISHER_QOS_DEFAULT);
+    publisher_ = dp.create_publisher(participant_.publisher_qos(info.topic));
     if (publisher_ == nullptr)
       throw std::runtime_error(std::string(info.topic) + ": could not create the publisher");
     writer_ = publisher_->create_datawriter(&topic, writer_qos(*publisher_, info.writer_profile), &listener_);
@@ -56,18 +58,19 @@ class TopicWriter {
 };
 
 /// @brief Subscriber -> listener-driven DataReader for @p Msg on @p info's topic with its reader profile.
-/// The handler runs on a DDS thread once per valid sample.
+/// The handler runs on a DDS thread once per valid sample; on a robot topic with bound partitions only for
+/// samples whose writer speaks for their robot_id (Participant::accepts).
 template <typename Msg, typename PubSubType>
 class TopicReader {
  public:
   using Handler = std::function<void(const Msg&)>;
 
   TopicReader(Participant& participant, const idl::TopicInfo& info, Handler handler)
-      : participant_(participant), listener_(std::move(handler)) {
+      : participant_(participant), listener_(participant, info.topic, std::move(handler)) {
     auto& dp = participant_.get();
     eprosima::fastdds::dds::Topic& topic =
         participant_.topic(std::string(info.topic), eprosima::fastdds::dds::TypeSupport(new PubSubType()));
-    subscriber_ = dp.create_subscriber(eprosima::fastdds::dds::SUBSCRIBER_QOS_DEFAULT);
+    subscriber_ = dp.create_subscriber(participant_.subscriber_qos(info.topic));
     if (subscriber_ == nullptr)
       throw std::runtime_error(std::string(info.topic) + ": could not create the subscriber");
     reader_ =
@@ -89,16 +92,23 @@ class TopicReader {
  private:
   class Listener : public CountingReaderListener {
    public:
-    explicit Listener(Handler handler) : handler_(std::move(handler)) {}
+    Listener(const Participant& participant, std::string_view topic, Handler handler)
+        : participant_(participant), topic_(topic), handler_(std::move(handler)) {}
     void on_data_available(eprosima::fastdds::dds::DataReader* reader) override {
       Msg msg;
       eprosima::fastdds::dds::SampleInfo info;
       while (reader->take_next_sample(&msg, &info) == eprosima::fastrtps::types::ReturnCode_t::RETCODE_OK) {
-        if (info.valid_data && handler_) handler_(msg);
+        if (!info.valid_data || !handler_) continue;
+        if constexpr (requires { msg.robot_id(); }) {
+          if (!participant_.accepts(topic_, info, msg.robot_id())) continue;  // not its writer's robot
+        }
+        handler_(msg);
       }
     }
 
    private:
+    const Participant& participant_;
+    std::string topic_;
     Handler handler_;
   };
 
