@@ -66,8 +66,9 @@ void read_products(const Fields& f, ProductOptions& p) {
 
 void read_dds(const Fields& f, DdsSettings& d) {
   std::set<std::string> keys = io::yaml::dds_network_keys();
-  keys.insert({"domain_id", "transport", "stall_timeout_s"});
+  keys.insert({"domain_id", "transport", "stall_timeout_s", "security"});
   f.only(keys);
+  d.security = io::yaml::read_security_fields(f.child("security"), "mothership");
   d.network = io::yaml::read_dds_network(f);
   d.stall_timeout_s = f.number("stall_timeout_s", d.stall_timeout_s, 0.0, 86400.0);
   d.domain_id = static_cast<std::uint32_t>(f.integer("domain_id", d.domain_id, 0, 232));

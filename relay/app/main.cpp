@@ -6,6 +6,8 @@
 ///                                   [--end-s S]
 ///   speleo-relay earth MISSION.yaml --output DIR [same DDS options]        (= run --earth)
 ///   speleo-relay offer MISSION.yaml [same DDS options]   (publishes relay.load as MapProducts, on time)
+///   DDS Security: the mission file's `dds: {security: {enabled: true, folder: PKI, identity: NAME}}`
+///   (identity: relay for run, earth for earth / run --earth, mothership for offer).
 ///   DDS options on a multi-host mission: [--interface IP]... [--peer IP]... [--discovery-server ADDR:PORT
 ///   [--discovery-server-id N]] (without them: loopback, as qos::TransportOptions' defaults)
 ///
@@ -144,6 +146,11 @@ int main(int argc, char** argv) {
     if (!peers.empty()) o.dds.transport.initial_peers = peers;
     if (!discovery_server.empty())
       o.dds.discovery_server = speleo::qos::parse_discovery_server(discovery_server, server_id);
+    const std::string identity = offer->parsed()                  ? "mothership"
+                                 : (earth_cmd->parsed() || earth) ? "earth"
+                                                                  : "relay";
+    const speleo::io::SecurityFields security = speleo::relay::load_relay_security(mission, identity);
+    o.dds.security = {security.enabled, security.folder, security.identity};
     o.dds.validate();
     o.clock.scale = config.time_scale;
     o.clock.epoch_ns =

@@ -7,6 +7,7 @@
 #include <limits>
 #include <stdexcept>
 
+#include "speleo/io/security_fields.hpp"
 #include "speleo/io/yaml_fields.hpp"
 #include "speleo/relay/framing.hpp"
 
@@ -255,6 +256,13 @@ RelayConfig from_root(const YAML::Node& root, const std::filesystem::path& file)
 
 RelayConfig load_relay_config(const std::filesystem::path& mission_file) {
   return from_root(io::yaml::load_yaml_file(mission_file), mission_file);
+}
+
+io::SecurityFields load_relay_security(const std::filesystem::path& mission_file,
+                                       const std::string& default_identity) {
+  const YAML::Node root = io::yaml::load_yaml_file(mission_file);
+  const Fields top(mission_file, root, "");
+  return io::yaml::read_security_fields(top.child("dds").child("security"), default_identity);
 }
 
 RelayConfig parse_relay_config(const std::string& yaml_text, const std::filesystem::path& file) {

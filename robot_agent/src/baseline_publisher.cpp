@@ -26,7 +26,7 @@ class BaselinePublisher::Writer {
     Topic& topic = participant_.topic(std::string(info.topic),
                                       og ? TypeSupport(new speleo::OgChangeSetPubSubType())
                                          : TypeSupport(new speleo::OctomapChangeSetPubSubType()));
-    publisher_ = participant_.get().create_publisher(PUBLISHER_QOS_DEFAULT);
+    publisher_ = participant_.get().create_publisher(participant_.publisher_qos(info.topic));
     if (publisher_ == nullptr) throw std::runtime_error(std::string(info.topic) + ": no publisher");
     DataWriterQos wqos = qos::writer_qos(*publisher_, info.writer_profile);
     if (o.use_link_budget) qos::use_link_budget(wqos);

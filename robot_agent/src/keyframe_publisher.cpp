@@ -28,7 +28,7 @@ KeyframePublisher::KeyframePublisher(qos::Participant& participant, const Keyfra
     throw std::invalid_argument("keyframe publisher: use_link_budget needs a participant with a link budget");
   Topic& topic =
       participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
-  publisher_ = participant_.get().create_publisher(PUBLISHER_QOS_DEFAULT);
+  publisher_ = participant_.get().create_publisher(participant_.publisher_qos(idl::kKeyframes.topic));
   if (publisher_ == nullptr) throw std::runtime_error("keyframe publisher: could not create the publisher");
   DataWriterQos wqos = qos::writer_qos(*publisher_, idl::kKeyframes.writer_profile);
   if (options_.use_link_budget) qos::use_link_budget(wqos);

@@ -38,7 +38,7 @@ KeyframeSubscriber::KeyframeSubscriber(qos::Participant& participant,
     : participant_(participant), options_(options), handler_(std::move(handler)) {
   topic_ =
       &participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
-  subscriber_ = participant_.get().create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+  subscriber_ = participant_.get().create_subscriber(participant_.subscriber_qos(idl::kKeyframes.topic));
   if (subscriber_ == nullptr)
     throw std::runtime_error("keyframe subscriber: could not create the subscriber");
   try {
@@ -118,6 +118,11 @@ void KeyframeSubscriber::take_all(DataReader& reader) {
   SampleInfo info;
   while (reader.take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
     if (!info.valid_data) continue;  // instance state change (writer gone), not a sample
+    if (!participant_.accepts(idl::kKeyframes.topic, info, msg.robot_id())) {
+      const std::lock_guard lock(mutex_);
+      ++stats_.refused_unbound;  // its writer does not speak for that robot id (robot_partitions.hpp)
+      continue;
+    }
     if (options_.ignore_robot_id && msg.robot_id() == *options_.ignore_robot_id) {
       const std::lock_guard lock(mutex_);
       ++stats_.ignored_own;

@@ -56,7 +56,7 @@ PeerMonitor::PeerMonitor(qos::Participant& participant, std::uint32_t own_id,
       participant_.topic(std::string(idl::kOdometry.topic), TypeSupport(new speleo::OdometryPubSubType()));
   Topic& status = participant_.topic(std::string(idl::kRobotStatus.topic),
                                      TypeSupport(new speleo::RobotStatusPubSubType()));
-  subscriber_ = dp.create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+  subscriber_ = dp.create_subscriber(participant_.subscriber_qos(idl::kOdometry.topic));
   if (subscriber_ == nullptr) throw std::runtime_error("peer monitor: could not create the subscriber");
   odometry_reader_ = subscriber_->create_datareader(
       &odometry, qos::reader_qos(*subscriber_, idl::kOdometry.reader_profile), &odometry_listener_);
@@ -149,7 +149,8 @@ void PeerMonitor::OdometryListener::on_data_available(DataReader* reader) {
   SampleInfo info;
   std::vector<std::uint32_t> revived;
   while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data) continue;
+    if (!info.valid_data || !owner_.participant_.accepts(idl::kOdometry.topic, info, msg.robot_id()))
+      continue;
     const std::uint32_t id = msg.robot_id();
     const std::lock_guard lock(owner_.mutex_);
     owner_.writer_robot_[key_of(info.publication_handle)] = id;
@@ -228,7 +229,9 @@ void PeerMonitor::StatusListener::on_data_available(DataReader* reader) {
   speleo::RobotStatus msg;
   SampleInfo info;
   while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
-    if (!info.valid_data || msg.robot_id() == owner_.own_id_) continue;
+    if (!info.valid_data || msg.robot_id() == owner_.own_id_ ||
+        !owner_.participant_.accepts(idl::kRobotStatus.topic, info, msg.robot_id()))
+      continue;
     {
       const std::lock_guard lock(owner_.mutex_);
       owner_.peers_[msg.robot_id()].seen = true;

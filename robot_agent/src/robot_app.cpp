@@ -595,6 +595,8 @@ std::string RobotApp::stats_json() const {
       {"peer_keyframes_applied", applied},
       {"peer_keyframes_rejected", rs.rejected},
       {"peer_keyframe_duplicates", rs.duplicates},
+      {"peer_keyframes_refused_unbound", rs.refused_unbound},
+      {"dds_samples_refused_unbound", participant_ ? participant_->refused_unbound() : 0},
       {"keyframe_reader_recreations", rs.reader_recreations},
       {"peer_keyframes_rejected_by_reason", rejected},
       {"unknown_peer_keyframes", unknown_peer_keyframes_},

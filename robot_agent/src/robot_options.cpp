@@ -10,6 +10,7 @@
 #include "speleo/io/pacing_fields.hpp"
 #include "speleo/io/yaml_fields.hpp"
 #include "speleo/planning/planner_yaml.hpp"
+#include "speleo/qos/security_yaml.hpp"
 #include "speleo/sim/procedural_cave.hpp"
 
 namespace speleo::robot_agent {
@@ -104,8 +105,9 @@ using io::yaml::Fields;
 
 void read_dds(const Fields& f, RobotOptions& o) {
   std::set<std::string> keys = io::yaml::dds_network_keys();
-  keys.insert({"domain_id", "transport", "link_budget", "stall_timeout_s"});
+  keys.insert({"domain_id", "transport", "link_budget", "stall_timeout_s", "security"});
   f.only(keys);
+  o.dds.security = qos::read_security(f.child("security"), qos::robot_identity(o.robot_id));
   const io::yaml::DdsNetworkFields net = io::yaml::read_dds_network(f);
   if (net.interfaces) o.dds.transport.interface_whitelist = *net.interfaces;
   if (net.initial_peers) o.dds.transport.initial_peers = *net.initial_peers;
@@ -220,6 +222,7 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
   o.planner = planning::read_planner_config(top.child("planner"));
   o.planner.explorer.rank.robot_id = o.robot_id;
   o.dds.name = "speleo-robot-" + std::to_string(o.robot_id);
+  o.dds.robot_id = o.robot_id;
   try {
     o.validate();
   } catch (const std::invalid_argument& e) {

@@ -3,6 +3,7 @@
 
 #include "speleo/mothership/mothership_service.hpp"
 
+#include <atomic>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -46,6 +47,7 @@ namespace {
   if (net.initial_peers) p.transport.initial_peers = *net.initial_peers;
   if (net.discovery_server)
     p.discovery_server = qos::parse_discovery_server(*net.discovery_server, net.discovery_server_id);
+  p.security = {o.dds.security.enabled, o.dds.security.folder, o.dds.security.identity};
   return p;
 }
 
@@ -56,7 +58,7 @@ class OwnedReader {
   OwnedReader(qos::Participant& participant, const idl::TopicInfo& info, DataReaderListener* listener)
       : participant_(participant) {
     Topic& topic = participant_.topic(std::string(info.topic), TypeSupport(new PubSubType()));
-    subscriber_ = participant_.get().create_subscriber(SUBSCRIBER_QOS_DEFAULT);
+    subscriber_ = participant_.get().create_subscriber(participant_.subscriber_qos(info.topic));
     if (subscriber_ == nullptr) throw std::runtime_error(std::string(info.topic) + ": no subscriber");
     reader_ =
         subscriber_->create_datareader(&topic, qos::reader_qos(*subscriber_, info.reader_profile), listener);
@@ -90,8 +92,8 @@ class MothershipService::Dds {
   Dds(MothershipService& owner, const MothershipOptions& o)
       : participant_(participant_options(o)),
         keyframe_listener_(owner),
-        odometry_listener_(owner),
-        status_listener_(owner) {
+        odometry_listener_(owner, participant_),
+        status_listener_(owner, participant_) {
     limits_.max_components = o.keyframes.max_components;
     limits_.weight_tolerance = o.keyframes.weight_tolerance;
     keyframes_ = std::make_unique<OwnedReader<speleo::KeyframePubSubType>>(participant_, idl::kKeyframes,
@@ -141,6 +143,10 @@ class MothershipService::Dds {
     while (out.size() < max &&
            keyframes_->reader().take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
+      if (!participant_.accepts(idl::kKeyframes.topic, info, msg.robot_id())) {
+        ++keyframes_refused_unbound_;  // its writer does not speak for that robot id: never fused
+        continue;
+      }
       IncomingKeyframe kf;
       kf.robot_id = msg.robot_id();
       kf.sequence_number = msg.sequence_number();
@@ -171,7 +177,10 @@ class MothershipService::Dds {
                         {"keyframe_liveliness_lost_total", k.liveliness_lost_total},
                         {"odometry_writers_matched", od.matched_writers},
                         {"status_writers_matched", status_listener_.events().matched_writers},
-                        {"odometry_deadline_misses", od.requested_deadline_missed}};
+                        {"odometry_deadline_misses", od.requested_deadline_missed},
+                        {"keyframe_samples_refused_unbound", keyframes_refused_unbound_.load()},
+                        {"samples_refused_unbound", participant_.refused_unbound()},
+                        {"robot_partitions_bound", participant_.binds_robot_partitions()}};
     if (products_) j["product_readers_matched"] = products_->listener().events().matched_readers;
     return j;
   }
@@ -190,12 +199,13 @@ class MothershipService::Dds {
 
   class OdometryListener : public qos::CountingReaderListener {
    public:
-    explicit OdometryListener(MothershipService& owner) : owner_(owner) {}
+    OdometryListener(MothershipService& owner, const qos::Participant& participant)
+        : owner_(owner), participant_(participant) {}
     void on_data_available(DataReader* reader) override {
       speleo::Odometry msg;
       SampleInfo info;
       while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data) continue;
+        if (!info.valid_data || !participant_.accepts(idl::kOdometry.topic, info, msg.robot_id())) continue;
         {
           const std::lock_guard lock(mutex_);
           robot_of_[info.instance_handle] = msg.robot_id();
@@ -219,6 +229,7 @@ class MothershipService::Dds {
 
    private:
     MothershipService& owner_;
+    const qos::Participant& participant_;
     mutable std::mutex mutex_;
     std::map<InstanceHandle_t, std::uint32_t> robot_of_;
     std::map<std::uint32_t, std::uint64_t> misses_;
@@ -227,21 +238,25 @@ class MothershipService::Dds {
   /// Robots' statuses: how many keyframes each says it published (the stall watch's other half).
   class StatusListener : public qos::CountingReaderListener {
    public:
-    explicit StatusListener(MothershipService& owner) : owner_(owner) {}
+    StatusListener(MothershipService& owner, const qos::Participant& participant)
+        : owner_(owner), participant_(participant) {}
     void on_data_available(DataReader* reader) override {
       speleo::RobotStatus msg;
       SampleInfo info;
       while (reader->take_next_sample(&msg, &info) == ReturnCode_t::RETCODE_OK) {
-        if (info.valid_data) owner_.on_robot_status(msg.robot_id(), msg.keyframes_published());
+        if (info.valid_data && participant_.accepts(idl::kRobotStatus.topic, info, msg.robot_id()))
+          owner_.on_robot_status(msg.robot_id(), msg.keyframes_published());
       }
     }
 
    private:
     MothershipService& owner_;
+    const qos::Participant& participant_;
   };
 
   qos::Participant participant_;
   idl::KeyframeLimits limits_;
+  std::atomic<std::uint64_t> keyframes_refused_unbound_{0};
   KeyframeListener keyframe_listener_;  // listeners outlive their readers (declared before them)
   OdometryListener odometry_listener_;
   StatusListener status_listener_;

@@ -30,6 +30,7 @@
 #include "speleo/baselines/map_method.hpp"
 #include "speleo/geometry/pose.hpp"
 #include "speleo/io/dds_network_fields.hpp"
+#include "speleo/io/security_fields.hpp"
 
 namespace speleo::mothership {
 
@@ -90,6 +91,9 @@ struct DdsSettings {
   /// mothership holds and none of its keyframes arrived for this long while its status is fresh
   /// (qos/stall_detector.hpp says why); 0 turns the watch off.
   double stall_timeout_s = 10.0;
+  /// `dds.security` (speleo/io/security_fields.hpp; identity defaults to "mothership"): DDS Security, and
+  /// with it robot topics read from per-robot partitions (speleo/qos/robot_partitions.hpp).
+  io::SecurityFields security;
 };
 
 /// @brief Everything speleo-mothership needs.

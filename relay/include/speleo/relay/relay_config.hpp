@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "speleo/io/security_fields.hpp"
+
 namespace speleo::relay {
 
 /// What a data product is (mirrors speleo::DataClass in speleo.idl, same order).
@@ -99,6 +101,12 @@ struct RelayConfig {
 /// @brief Reads the `relay:` section of @p mission_file (the defaults when it has none).
 /// @throws io::ReadError naming the file and the field.
 [[nodiscard]] RelayConfig load_relay_config(const std::filesystem::path& mission_file);
+/// @brief The `dds.security` mapping of @p mission_file (speleo/io/security_fields.hpp): DDS Security for
+/// speleo-relay's participants, identity @p default_identity unless the mapping names one ("relay" for the
+/// relay chain, "earth" for the Earth station). Disabled when absent.
+/// @throws io::ReadError naming the file and the field.
+[[nodiscard]] io::SecurityFields load_relay_security(const std::filesystem::path& mission_file,
+                                                     const std::string& default_identity);
 /// @brief Reads a `relay:` section from YAML text (for tests); @p file names it in errors.
 [[nodiscard]] RelayConfig parse_relay_config(const std::string& yaml_text, const std::filesystem::path& file);
 

@@ -55,6 +55,9 @@ struct KeyframeSubscriberStats {
   std::uint64_t duplicates = 0;     ///< received = accepted + rejected + duplicates
   std::uint64_t sequence_gaps = 0;  ///< sum over robots
   std::uint64_t ignored_own = 0;
+  /// With bound partitions: samples whose writer does not speak for their robot_id (robot_partitions.hpp),
+  /// not counted in received.
+  std::uint64_t refused_unbound = 0;
   std::uint64_t reader_recreations = 0;  ///< recreate_reader() calls
   std::array<std::uint64_t, idl::kKeyframeRejectionCount> rejected_by_reason{};
   std::map<std::uint32_t, PeerSequence> peers;
