@@ -21,3 +21,6 @@ add_dependencies(speleo-mission speleo-relay)
 # The mothership (issue 5), started first and stopped last when the mission's mothership is enabled.
 target_compile_definitions(speleo-mission PRIVATE SPELEO_MOTHERSHIP_EXECUTABLE="$<TARGET_FILE:speleo-mothership>")
 add_dependencies(speleo-mission speleo-mothership)
+# deploy/security/make-mission-pki.sh: the PKI of a secured mission whose file names no dds.security.folder.
+target_compile_definitions(speleo-mission
+  PRIVATE SPELEO_MAKE_PKI_SCRIPT="${CMAKE_SOURCE_DIR}/deploy/security/make-mission-pki.sh")

@@ -94,6 +94,7 @@ int main(int argc, char** argv) {
     run.robot_executable = robot_bin;
     run.mothership_executable = SPELEO_MOTHERSHIP_EXECUTABLE;
     run.relay_executable = SPELEO_RELAY_EXECUTABLE;
+    run.pki_script = SPELEO_MAKE_PKI_SCRIPT;
     if (!std::filesystem::exists(run.robot_executable))
       throw std::invalid_argument("--robot-bin: " + robot_bin + " does not exist");
 

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "speleo/io/atomic_file.hpp"
+#include "speleo/io/security_fields.hpp"
 
 namespace speleo::mission {
 namespace {
@@ -25,6 +26,32 @@ namespace {
   std::string out;
   for (const std::string& a : args) out += (out.empty() ? "" : " ") + a;
   return out;
+}
+
+/// The dds.sec.* properties of the server's participant (qos::apply_security's, for identity "discovery").
+[[nodiscard]] std::string security_properties_xml(const MissionOptions& m) {
+  if (!m.security.enabled) return "";
+  if (m.security.folder.empty()) throw std::logic_error("dds.security.folder: no PKI yet");
+  const auto files = io::security_files(m.security.folder, "discovery");
+  const auto uri = [&](std::size_t i) { return "file://" + files[i].second.string(); };
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.",
+                    access = "dds.sec.access.builtin.Access-Permissions.";
+  const std::vector<std::pair<std::string, std::string>> props = {
+      {"dds.sec.auth.plugin", "builtin.PKI-DH"},
+      {auth + "identity_ca", uri(0)},
+      {auth + "identity_certificate", uri(3)},
+      {auth + "private_key", uri(4)},
+      {"dds.sec.access.plugin", "builtin.Access-Permissions"},
+      {access + "permissions_ca", uri(1)},
+      {access + "governance", uri(2)},
+      {access + "permissions", uri(5)},
+      {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"}};
+  std::ostringstream x;
+  x << "        <propertiesPolicy>\n          <properties>\n";
+  for (const auto& [name, value] : props)
+    x << "            <property><name>" << name << "</name><value>" << value << "</value></property>\n";
+  x << "          </properties>\n        </propertiesPolicy>\n";
+  return x.str();
 }
 
 }  // namespace
@@ -51,13 +78,18 @@ std::string discovery_server_xml(const MissionOptions& m) {
     << "              <udpv4>\n                <address>" << server.substr(0, colon) << "</address>\n"
     << "                <port>" << server.substr(colon + 1) << "</port>\n              </udpv4>\n"
     << "            </locator>\n          </metatrafficUnicastLocatorList>\n        </builtin>\n"
-    << "      </rtps>\n    </participant>\n  </profiles>\n</dds>\n";
+    << security_properties_xml(m) << "      </rtps>\n    </participant>\n  </profiles>\n</dds>\n";
   return x.str();
 }
 
 std::vector<std::filesystem::path> write_host_configs(const MissionOptions& m,
                                                       const std::filesystem::path& dir,
                                                       std::uint64_t epoch_ns) {
+  if (m.security.enabled && m.security.folder.empty())
+    throw std::invalid_argument(
+        "dds.security.folder: a multi-host mission's configs name the PKI every host has a copy of (make it "
+        "with "
+        "deploy/security/make-mission-pki.sh)");
   std::vector<std::filesystem::path> written;
   const auto put = [&](const std::filesystem::path& p, const std::string& text) {
     std::filesystem::create_directories(p.parent_path());
@@ -71,7 +103,7 @@ std::vector<std::filesystem::path> write_host_configs(const MissionOptions& m,
   if (m.mothership.enabled)
     put(dir / "mothership" / "mothership.yaml", mothership_config_yaml(m, "/var/lib/speleo/mothership"));
   if (m.relay) {
-    const std::string mission_text = read_all(m.file);
+    const std::string mission_text = m.security.enabled ? relay_mission_yaml(m) : read_all(m.file);
     for (const std::string role : {"relay", "earth"}) {
       std::vector<std::string> dds = {"--domain", std::to_string(m.domain_id), "--transport", m.transport};
       const std::vector<std::string> net = relay_network_args(m, role);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <set>
 
+#include "speleo/io/security_fields.hpp"
 #include "speleo/io/yaml_fields.hpp"
 #include "speleo/planning/planner_yaml.hpp"
 
@@ -125,7 +126,48 @@ void read_hosts(const Fields& top, MissionOptions& m) {
   }
 }
 
+/// dds.security: enabled and an optional folder (every process's identity is its role's); with a folder,
+/// every identity the mission needs must be there.
+void read_security(const Fields& dds, MissionOptions& m) {
+  const Fields sec = dds.child("security");
+  sec.only({"enabled", "folder"});
+  m.security.enabled = sec.boolean("enabled", false);
+  if (!m.security.enabled || !sec.has("folder")) return;
+  std::filesystem::path folder = sec.text("folder", "", true);
+  if (folder.is_relative()) folder = std::filesystem::absolute(m.file).parent_path() / folder;
+  m.security.folder = folder.lexically_normal();
+  for (const std::string& identity : security_identities(m)) {
+    try {
+      io::check_security({true, m.security.folder, identity});
+    } catch (const std::invalid_argument& e) {
+      const std::string what = e.what();
+      sec.fail("folder", "identity " + identity + ": " + what.substr(what.find(':') + 2) +
+                             " (deploy/security/make-mission-pki.sh FOLDER " + identity + " adds it)");
+    }
+  }
+}
+
+/// Sets @p dds's security mapping for @p identity (nothing when the mission is not secured).
+void write_security(const MissionOptions& m, const std::string& identity, YAML::Node dds) {
+  if (!m.security.enabled) return;
+  if (m.security.folder.empty())
+    throw std::logic_error(
+        "dds.security.folder: no PKI yet (speleo-mission run makes one before the configs)");
+  dds["security"]["enabled"] = true;
+  dds["security"]["folder"] = m.security.folder.string();
+  if (!identity.empty()) dds["security"]["identity"] = identity;
+}
+
 }  // namespace
+
+std::vector<std::string> security_identities(const MissionOptions& m) {
+  std::vector<std::string> out;
+  for (const MissionRobot& r : m.robots) out.push_back("robot_" + std::to_string(r.id));
+  if (m.mothership.enabled) out.emplace_back("mothership");
+  if (m.relay) out.insert(out.end(), {"relay", "earth"});
+  if (m.hosts.count("discovery")) out.emplace_back("discovery");
+  return out;
+}
 
 MissionOptions load_mission(const std::filesystem::path& path) {
   const YAML::Node root = io::yaml::load_yaml_file(path);
@@ -146,7 +188,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
 
   const Fields dds = top.child("dds", true);
   std::set<std::string> dds_keys = io::yaml::dds_network_keys();
-  dds_keys.insert({"domain_id", "transport", "peer_stall_timeout_s"});
+  dds_keys.insert({"domain_id", "transport", "peer_stall_timeout_s", "security"});
   dds.only(dds_keys);
   m.network = io::yaml::read_dds_network(dds);
   m.domain_id = static_cast<std::uint32_t>(dds.integer("domain_id", 0, 0, 232, true));
@@ -258,6 +300,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
     m.robots.push_back(std::move(r));
   }
   read_hosts(top, m);
+  read_security(dds, m);
   return m;
 }
 
@@ -336,6 +379,7 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   root["dds"]["transport"] = m.transport;
   root["dds"]["stall_timeout_s"] = m.peer_stall_timeout_s;
   io::yaml::write_dds_network(network_of(m, "robot" + std::to_string(r.id)), root["dds"]);
+  write_security(m, "robot_" + std::to_string(r.id), root["dds"]);
   if (r.link_budget) {
     root["dds"]["link_budget"]["bytes_per_period"] = r.link_budget->bytes_per_period;
     root["dds"]["link_budget"]["period_ms"] = r.link_budget->period_ms;
@@ -384,9 +428,20 @@ std::string mothership_config_yaml(const MissionOptions& m, const std::filesyste
   root["dds"]["transport"] = m.transport;
   root["dds"]["stall_timeout_s"] = mo.stall_timeout_s;
   io::yaml::write_dds_network(network_of(m, "mothership"), root["dds"]);
+  write_security(m, "mothership", root["dds"]);
   YAML::Emitter out;
   out.SetDoublePrecision(17);
   out << YAML::Comment("Written by speleo-mission from " + m.file.string() + " (the mothership)")
+      << YAML::Newline << root;
+  return std::string(out.c_str()) + "\n";
+}
+
+std::string relay_mission_yaml(const MissionOptions& m) {
+  YAML::Node root = io::yaml::load_yaml_file(m.file);
+  write_security(m, "", root["dds"]);  // speleo-relay picks its identity: relay or earth
+  YAML::Emitter out;
+  out.SetDoublePrecision(17);
+  out << YAML::Comment("Written by speleo-mission from " + m.file.string() + " (the relay and Earth station)")
       << YAML::Newline << root;
   return std::string(out.c_str()) + "\n";
 }

@@ -17,6 +17,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "speleo/mission/host_configs.hpp"
+
 namespace speleo::mission {
 namespace {
 
@@ -95,15 +97,39 @@ struct Child {
 
 /// fast-discovery-server (Fast DDS's discovery server, run directly: killing the `fastdds discovery` wrapper
 /// leaves its child running) on dds.discovery.server, in the `discovery` host's namespace.
-[[nodiscard]] std::vector<std::string> discovery_server_argv(const MissionOptions& m) {
+/// Secured: with -x @p xml, the server's profile carrying its identity's security properties
+/// (discovery_server_xml).
+[[nodiscard]] std::vector<std::string> discovery_server_argv(const MissionOptions& m,
+                                                             const std::filesystem::path& xml) {
   const std::string& server = *m.network.discovery_server;
   const std::size_t colon = server.rfind(':');
   std::string exe = "/usr/bin/fast-discovery-server";
   if (access(exe.c_str(), X_OK) != 0)
     throw std::runtime_error("hosts.discovery: " + exe + " not found (Debian package fastdds-tools)");
-  return in_host(m, "discovery",
-                 {exe, "-i", std::to_string(m.network.discovery_server_id), "-l", server.substr(0, colon),
-                  "-p", server.substr(colon + 1)});
+  const std::string id = std::to_string(m.network.discovery_server_id);
+  std::vector<std::string> argv = {
+      exe, "-i", id, "-l", server.substr(0, colon), "-p", server.substr(colon + 1)};
+  if (m.security.enabled) {
+    write_text(xml, discovery_server_xml(m));
+    argv.insert(argv.end(), {"-x", xml.string()});
+  }
+  return in_host(m, "discovery", argv);
+}
+
+/// Makes the mission's PKI in @p folder with @p script (every identity the mission needs); waits for it.
+void make_pki(const MissionOptions& m, const std::filesystem::path& script,
+              const std::filesystem::path& folder, const std::filesystem::path& log) {
+  if (script.empty() || access(script.c_str(), X_OK) != 0)
+    throw std::runtime_error("dds.security: no folder given and the PKI script " + script.string() +
+                             " is not executable");
+  std::vector<std::string> argv = {script.string(), folder.string()};
+  const std::vector<std::string> ids = security_identities(m);
+  argv.insert(argv.end(), ids.begin(), ids.end());
+  Child c = start(argv, log);
+  int status = 0;
+  waitpid(c.pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("dds.security: " + script.string() + " failed (see " + log.string() + ")");
 }
 
 [[nodiscard]] bool robot_settled(const std::filesystem::path& dir) {
@@ -137,6 +163,11 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
 
   const std::filesystem::path robots_dir = run.output_dir / "robots";
   std::filesystem::create_directories(robots_dir);
+  if (mission.security.enabled && mission.security.folder.empty()) {
+    mission.security.folder = std::filesystem::absolute(run.output_dir / "pki").lexically_normal();
+    make_pki(mission, run.pki_script, mission.security.folder, run.output_dir / "pki.log");
+    std::cout << "  DDS Security: PKI made in " << mission.security.folder.string() << std::endl;
+  }
   std::vector<std::filesystem::path> dirs;
   for (std::size_t i = 0; i < mission.robots.size(); ++i) {
     const std::filesystem::path dir = robots_dir / std::to_string(mission.robots[i].id);
@@ -151,7 +182,8 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   // The discovery server of a multi-host mission: started first, stopped last.
   Child discovery;
   if (mission.hosts.count("discovery")) {
-    discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log");
+    discovery = start(discovery_server_argv(mission, run.output_dir / "discovery_server.xml"),
+                      run.output_dir / "discovery.log");
     std::cout << "  discovery server started (pid " << discovery.pid << ") on "
               << *mission.network.discovery_server << std::endl;
   }
@@ -174,10 +206,16 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     const auto epoch = std::chrono::duration_cast<std::chrono::nanoseconds>(
                            std::chrono::system_clock::now().time_since_epoch())
                            .count();
+    // Secured: the relay reads dds.security from its copy of the mission file, with the PKI's absolute path.
+    std::filesystem::path relay_file = mission.file;
+    if (mission.security.enabled) {
+      relay_file = run.output_dir / "relay-mission.yaml";
+      write_text(relay_file, relay_mission_yaml(mission));
+    }
     for (const std::string role : {"earth", "run"}) {
       const std::string name = role == "run" ? "relay" : "earth";
       std::vector<std::string> argv = {
-          run.relay_executable.string(),     role,          mission.file.string(), "--output",
+          run.relay_executable.string(),     role,          relay_file.string(),   "--output",
           run.output_dir.string(),           "--epoch-ns",  std::to_string(epoch), "--domain",
           std::to_string(mission.domain_id), "--transport", mission.transport};
       const std::vector<std::string> net = relay_network_args(mission, name);
@@ -318,6 +356,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
                            {"file", mission.file.string()},
                            {"domain_id", mission.domain_id},
                            {"transport", mission.transport},
+                           {"security", mission.security.enabled},
                            {"stop_reason", outcome.stop_reason},
                            {"all_settled", outcome.all_settled},
                            {"wall_s", outcome.wall_s},

@@ -13,6 +13,9 @@
 /// skip_missing: false          # SDF worlds: load the rest when a model is missing
 /// dds: {domain_id: 40, transport: udp}          # udp (loopback) or shm
 /// #   multi-host: + interfaces, initial_peers, discovery: {server: "ADDR:PORT", server_id: 0}
+/// #   + security: {enabled: true, folder: pki}   # DDS Security, every process (deploy/security/README.md)
+/// #     folder (relative to this file) holds the robot_<id>, mothership, relay, earth, discovery identities;
+/// #     without it, speleo-mission run makes DIR/pki with deploy/security/make-mission-pki.sh
 /// #   + peer_stall_timeout_s: 10   # every robot's stall watch over its peers' keyframes (the robot config's
 /// #     dds.stall_timeout_s; 0: off); the mothership's own is mothership.stall_timeout_s
 /// hosts:                       # optional: where each process runs (deploy/netns, README "Multi-host run")
@@ -116,6 +119,14 @@ struct MissionMothership {
   double stall_timeout_s = 10.0;  ///< the mothership's keyframe stall watch (dds.stall_timeout_s; 0: off)
 };
 
+/// @brief `dds.security`: DDS Security for every process of the mission, each with its own identity
+/// (robot_<id>, mothership, relay, earth, discovery; qos::SecurityOptions, speleo/io/security_fields.hpp).
+struct MissionSecurity {
+  bool enabled = false;
+  /// make-mission-pki.sh's output (absolute); empty with enabled: speleo-mission run makes one in DIR/pki.
+  std::filesystem::path folder;
+};
+
 /// @brief The mission.
 struct MissionOptions {
   std::filesystem::path file;
@@ -128,6 +139,7 @@ struct MissionOptions {
   /// `dds.peer_stall_timeout_s`: each robot's dds.stall_timeout_s (robot_options.hpp; 0: off)
   double peer_stall_timeout_s = 10.0;
   io::yaml::DdsNetworkFields network;  ///< dds: interfaces, initial_peers, discovery (defaults: loopback)
+  MissionSecurity security;            ///< dds.security
   /// hosts: by role ("robot1", "mothership", "relay", "earth", "discovery"). With a `discovery` host and
   /// dds.discovery set, speleo-mission starts fast-discovery-server there.
   std::map<std::string, MissionHost> hosts;
@@ -152,6 +164,10 @@ struct MissionOptions {
   bool relay = false;
 };
 
+/// @brief The identities a secured run of @p mission needs: robot_<id> per robot, mothership (when
+/// enabled), relay and earth (with a relay: section), discovery (with a discovery host).
+[[nodiscard]] std::vector<std::string> security_identities(const MissionOptions& mission);
+
 /// @brief Loads and validates @p path. @throws io::ReadError naming the file and the field
 /// ("robots[1].start_transform: expected a list of 6 numbers").
 [[nodiscard]] MissionOptions load_mission(const std::filesystem::path& path);
@@ -175,5 +191,10 @@ struct MissionOptions {
 /// into @p output_dir (DIR/mothership).
 [[nodiscard]] std::string mothership_config_yaml(const MissionOptions& mission,
                                                  const std::filesystem::path& output_dir);
+
+/// @brief The mission file speleo-relay reads (its `relay:` section and `dds.security`, relay_config.hpp):
+/// @p mission's file as it is, with `dds.security` set to `{enabled: true, folder: ABSOLUTE}` when the
+/// mission is secured (speleo-relay picks its identity: relay or earth).
+[[nodiscard]] std::string relay_mission_yaml(const MissionOptions& mission);
 
 }  // namespace speleo::mission

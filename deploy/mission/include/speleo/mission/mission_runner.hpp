@@ -25,6 +25,8 @@ struct RunOptions {
   std::filesystem::path
       mothership_executable;               ///< speleo-mothership (when the mission's mothership is enabled)
   std::filesystem::path relay_executable;  ///< speleo-relay (started when the mission has a relay: section)
+  /// deploy/security/make-mission-pki.sh: makes DIR/pki for a secured mission without dds.security.folder.
+  std::filesystem::path pki_script;
 };
 
 /// @brief What happened to one robot.
@@ -50,7 +52,9 @@ struct MissionOutcome {
 /// The stats.json fields every robot must leave.
 [[nodiscard]] const std::vector<std::string>& required_stats_fields();
 
-/// @brief Runs @p mission. @p stop is polled (SIGINT/SIGTERM to the launcher). Writes DIR/mission.json.
+/// @brief Runs @p mission. @p stop is polled (SIGINT/SIGTERM to the launcher). Writes DIR/mission.json. A
+/// secured mission without dds.security.folder first gets a PKI in DIR/pki (RunOptions::pki_script with
+/// every identity of security_identities(), its output in DIR/pki.log).
 /// @throws std::runtime_error when the output folder cannot be written or a process cannot be started.
 [[nodiscard]] MissionOutcome run_mission(const MissionOptions& mission, const RunOptions& run,
                                          const std::atomic<bool>& stop);
