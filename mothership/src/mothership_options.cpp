@@ -108,6 +108,12 @@ void MothershipOptions::validate() const {
   if (dds.domain_id > 232) throw std::invalid_argument("dds.domain_id: must be in [0, 232]");
   if (dds.transport != "udp" && dds.transport != "shm")
     throw std::invalid_argument("dds.transport: expected udp or shm");
+  if (dds.security.enabled && dds.network.discovery_server)
+    throw std::invalid_argument(
+        "dds.security: not with a discovery server (dds.discovery): Fast DDS 2.9.1 cannot secure one (PKI-DH "
+        "derives the server's GUID prefix from its certificate, so clients never find it at its well-known "
+        "prefix, and server and clients abort on an assertion in SecurityManager::encode_rtps_message); use "
+        "simple discovery with initial peers");
 }
 
 MothershipOptions load_mothership_options(const std::filesystem::path& path) {

@@ -209,6 +209,12 @@ void ParticipantOptions::validate() const {
   if (!(lease_announcement_s > 0.0 && lease_announcement_s < lease_duration_s))
     refuse("dds.lease_announcement_s", "must be positive and below lease_duration_s");
   security.validate();
+  if (security.enabled && discovery_server)
+    refuse("dds.security",
+           "not with a discovery server (dds.discovery): Fast DDS 2.9.1 cannot secure one (PKI-DH derives "
+           "the server's GUID prefix from its certificate, so clients never find it at its well-known "
+           "prefix, and server and clients abort on an assertion in SecurityManager::encode_rtps_message); "
+           "use simple discovery with initial peers");
 }
 
 std::shared_ptr<eprosima::fastdds::rtps::FlowControllerDescriptor> make_flow_controller(

@@ -9,7 +9,6 @@
 #include <stdexcept>
 
 #include "speleo/io/atomic_file.hpp"
-#include "speleo/io/security_fields.hpp"
 
 namespace speleo::mission {
 namespace {
@@ -26,32 +25,6 @@ namespace {
   std::string out;
   for (const std::string& a : args) out += (out.empty() ? "" : " ") + a;
   return out;
-}
-
-/// The dds.sec.* properties of the server's participant (qos::apply_security's, for identity "discovery").
-[[nodiscard]] std::string security_properties_xml(const MissionOptions& m) {
-  if (!m.security.enabled) return "";
-  if (m.security.folder.empty()) throw std::logic_error("dds.security.folder: no PKI yet");
-  const auto files = io::security_files(m.security.folder, "discovery");
-  const auto uri = [&](std::size_t i) { return "file://" + files[i].second.string(); };
-  const std::string auth = "dds.sec.auth.builtin.PKI-DH.",
-                    access = "dds.sec.access.builtin.Access-Permissions.";
-  const std::vector<std::pair<std::string, std::string>> props = {
-      {"dds.sec.auth.plugin", "builtin.PKI-DH"},
-      {auth + "identity_ca", uri(0)},
-      {auth + "identity_certificate", uri(3)},
-      {auth + "private_key", uri(4)},
-      {"dds.sec.access.plugin", "builtin.Access-Permissions"},
-      {access + "permissions_ca", uri(1)},
-      {access + "governance", uri(2)},
-      {access + "permissions", uri(5)},
-      {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"}};
-  std::ostringstream x;
-  x << "        <propertiesPolicy>\n          <properties>\n";
-  for (const auto& [name, value] : props)
-    x << "            <property><name>" << name << "</name><value>" << value << "</value></property>\n";
-  x << "          </properties>\n        </propertiesPolicy>\n";
-  return x.str();
 }
 
 }  // namespace
@@ -78,7 +51,7 @@ std::string discovery_server_xml(const MissionOptions& m) {
     << "              <udpv4>\n                <address>" << server.substr(0, colon) << "</address>\n"
     << "                <port>" << server.substr(colon + 1) << "</port>\n              </udpv4>\n"
     << "            </locator>\n          </metatrafficUnicastLocatorList>\n        </builtin>\n"
-    << security_properties_xml(m) << "      </rtps>\n    </participant>\n  </profiles>\n</dds>\n";
+    << "      </rtps>\n    </participant>\n  </profiles>\n</dds>\n";
   return x.str();
 }
 

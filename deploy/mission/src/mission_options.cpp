@@ -132,6 +132,12 @@ void read_security(const Fields& dds, MissionOptions& m) {
   const Fields sec = dds.child("security");
   sec.only({"enabled", "folder"});
   m.security.enabled = sec.boolean("enabled", false);
+  if (m.security.enabled && m.network.discovery_server)
+    sec.fail("enabled",
+             "not with a discovery server (dds.discovery): Fast DDS 2.9.1 cannot secure one (PKI-DH derives "
+             "the server's GUID prefix from its certificate, so clients never find it at its well-known "
+             "prefix, and server and clients abort on an assertion in SecurityManager::encode_rtps_message); "
+             "use simple discovery with initial peers");
   if (!m.security.enabled || !sec.has("folder")) return;
   std::filesystem::path folder = sec.text("folder", "", true);
   if (folder.is_relative()) folder = std::filesystem::absolute(m.file).parent_path() / folder;
@@ -165,7 +171,6 @@ std::vector<std::string> security_identities(const MissionOptions& m) {
   for (const MissionRobot& r : m.robots) out.push_back("robot_" + std::to_string(r.id));
   if (m.mothership.enabled) out.emplace_back("mothership");
   if (m.relay) out.insert(out.end(), {"relay", "earth"});
-  if (m.hosts.count("discovery")) out.emplace_back("discovery");
   return out;
 }
 

@@ -17,8 +17,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "speleo/mission/host_configs.hpp"
-
 namespace speleo::mission {
 namespace {
 
@@ -97,23 +95,15 @@ struct Child {
 
 /// fast-discovery-server (Fast DDS's discovery server, run directly: killing the `fastdds discovery` wrapper
 /// leaves its child running) on dds.discovery.server, in the `discovery` host's namespace.
-/// Secured: with -x @p xml, the server's profile carrying its identity's security properties
-/// (discovery_server_xml).
-[[nodiscard]] std::vector<std::string> discovery_server_argv(const MissionOptions& m,
-                                                             const std::filesystem::path& xml) {
+[[nodiscard]] std::vector<std::string> discovery_server_argv(const MissionOptions& m) {
   const std::string& server = *m.network.discovery_server;
   const std::size_t colon = server.rfind(':');
   std::string exe = "/usr/bin/fast-discovery-server";
   if (access(exe.c_str(), X_OK) != 0)
     throw std::runtime_error("hosts.discovery: " + exe + " not found (Debian package fastdds-tools)");
-  const std::string id = std::to_string(m.network.discovery_server_id);
-  std::vector<std::string> argv = {
-      exe, "-i", id, "-l", server.substr(0, colon), "-p", server.substr(colon + 1)};
-  if (m.security.enabled) {
-    write_text(xml, discovery_server_xml(m));
-    argv.insert(argv.end(), {"-x", xml.string()});
-  }
-  return in_host(m, "discovery", argv);
+  return in_host(m, "discovery",
+                 {exe, "-i", std::to_string(m.network.discovery_server_id), "-l", server.substr(0, colon),
+                  "-p", server.substr(colon + 1)});
 }
 
 /// Makes the mission's PKI in @p folder with @p script (every identity the mission needs); waits for it.
@@ -182,8 +172,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   // The discovery server of a multi-host mission: started first, stopped last.
   Child discovery;
   if (mission.hosts.count("discovery")) {
-    discovery = start(discovery_server_argv(mission, run.output_dir / "discovery_server.xml"),
-                      run.output_dir / "discovery.log");
+    discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log");
     std::cout << "  discovery server started (pid " << discovery.pid << ") on "
               << *mission.network.discovery_server << std::endl;
   }

@@ -140,7 +140,8 @@ struct ParticipantOptions {
   double lease_duration_s = 3.0;
   double lease_announcement_s = 0.5;
   /// DDS Security (off by default): authentication, access control and encryption (security_options.hpp).
-  /// With it on, robot topics are bound to per-robot partitions (robot_partitions.hpp).
+  /// With it on, robot topics are bound to per-robot partitions (robot_partitions.hpp). Not with
+  /// discovery_server: Fast DDS 2.9.1 cannot secure a discovery server (validate() refuses it).
   SecurityOptions security;
   /// A robot's participant: the robot it speaks for. With security on, its writers on robot topics publish
   /// in partition robot_partition(*robot_id) (Participant::publisher_qos); unset for other services.

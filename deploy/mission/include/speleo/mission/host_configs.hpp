@@ -30,10 +30,7 @@ namespace speleo::mission {
                                                                     std::uint64_t epoch_ns);
 
 /// @brief The discovery server's XML (deploy/discovery/discovery_server.xml's form) for @p mission's
-/// dds.discovery; for a secured mission with the DDS Security properties of identity `discovery` in
-/// dds.security.folder (the server authenticates and is authenticated like every participant).
-/// @throws std::invalid_argument when the mission has no discovery server, std::logic_error when it is
-/// secured without a folder yet.
+/// dds.discovery. @throws std::invalid_argument when the mission has no discovery server.
 [[nodiscard]] std::string discovery_server_xml(const MissionOptions& mission);
 
 }  // namespace speleo::mission

@@ -14,8 +14,8 @@
 /// dds: {domain_id: 40, transport: udp}          # udp (loopback) or shm
 /// #   multi-host: + interfaces, initial_peers, discovery: {server: "ADDR:PORT", server_id: 0}
 /// #   + security: {enabled: true, folder: pki}   # DDS Security, every process (deploy/security/README.md)
-/// #     folder (relative to this file) holds the robot_<id>, mothership, relay, earth, discovery identities;
-/// #     without it, speleo-mission run makes DIR/pki with deploy/security/make-mission-pki.sh
+/// #     folder (relative to this file) holds the robot_<id>, mothership, relay, earth identities (no
+/// discovery:); #     without it, speleo-mission run makes DIR/pki with deploy/security/make-mission-pki.sh
 /// #   + peer_stall_timeout_s: 10   # every robot's stall watch over its peers' keyframes (the robot config's
 /// #     dds.stall_timeout_s; 0: off); the mothership's own is mothership.stall_timeout_s
 /// hosts:                       # optional: where each process runs (deploy/netns, README "Multi-host run")
@@ -120,7 +120,8 @@ struct MissionMothership {
 };
 
 /// @brief `dds.security`: DDS Security for every process of the mission, each with its own identity
-/// (robot_<id>, mothership, relay, earth, discovery; qos::SecurityOptions, speleo/io/security_fields.hpp).
+/// (robot_<id>, mothership, relay, earth; qos::SecurityOptions, speleo/io/security_fields.hpp). Not with
+/// dds.discovery: Fast DDS 2.9.1 cannot secure a discovery server (refused at load).
 struct MissionSecurity {
   bool enabled = false;
   /// make-mission-pki.sh's output (absolute); empty with enabled: speleo-mission run makes one in DIR/pki.
@@ -165,7 +166,7 @@ struct MissionOptions {
 };
 
 /// @brief The identities a secured run of @p mission needs: robot_<id> per robot, mothership (when
-/// enabled), relay and earth (with a relay: section), discovery (with a discovery host).
+/// enabled), relay and earth (with a relay: section).
 [[nodiscard]] std::vector<std::string> security_identities(const MissionOptions& mission);
 
 /// @brief Loads and validates @p path. @throws io::ReadError naming the file and the field
