@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "speleo/io/atomic_file.hpp"
+#include "speleo/io/read_error.hpp"
 
 namespace speleo::mission {
 namespace {
@@ -59,10 +60,10 @@ std::vector<std::filesystem::path> write_host_configs(const MissionOptions& m,
                                                       const std::filesystem::path& dir,
                                                       std::uint64_t epoch_ns) {
   if (m.security.enabled && m.security.folder.empty())
-    throw std::invalid_argument(
-        "dds.security.folder: a multi-host mission's configs name the PKI every host has a copy of (make it "
-        "with "
-        "deploy/security/make-mission-pki.sh)");
+    throw io::ReadError(
+        m.file,
+        "dds.security.folder: a multi-host mission's configs name the PKI every host has a copy of "
+        "(make it with deploy/security/make-mission-pki.sh)");
   std::vector<std::filesystem::path> written;
   const auto put = [&](const std::filesystem::path& p, const std::string& text) {
     std::filesystem::create_directories(p.parent_path());
