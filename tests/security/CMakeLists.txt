@@ -1,6 +1,6 @@
 # DDS Security tests (issue 9, label "security"): real separate speleo-security-probe processes over UDP
 # loopback with Fast DDS's built-in plugins and a PKI made by deploy/security/make-mission-pki.sh; domains
-# 130-136 (secured_mission_test.cpp: 170-172).
+# 130-136 (secured_mission_test.cpp: 170-172, 174).
 find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 add_executable(speleo-security-probe "${CMAKE_CURRENT_SOURCE_DIR}/probe/main.cpp")

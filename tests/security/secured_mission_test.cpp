@@ -11,6 +11,7 @@
 ///   mission, and robot 2's 5 forgeries reach the mothership's and both robots' readers and are refused
 ///   there;
 /// - a secured mission whose file names no PKI folder: speleo-mission makes DIR/pki itself (domain 171);
+/// - a secured occupancy-grid baseline mission: every change set through the bound partitions (domain 174);
 /// - bad security settings refused naming the file and the field (security with a discovery server
 ///   included: Fast DDS 2.9.1 cannot secure one), with a non-zero exit (no DDS; domain 172
 ///   written in the files only).
@@ -232,6 +233,34 @@ TEST_F(SecuredMission, WithoutAFolderTheRunnerMakesTheMissionPki) {
   const std::string robot2 = speleo::test::read_file(out / "robots" / "2" / "robot.yaml");
   EXPECT_NE(robot2.find("identity: robot_2"), std::string::npos) << robot2;
   expect_every_keyframe_fused(out);
+}
+
+TEST_F(SecuredMission, OccupancyGridBaselineChangeSetsTravelThroughTheBoundPartitions) {
+  // method og: the robots' change-set writers in robot_<id>, the peers' and the mothership's readers on
+  // robot_* taking only samples whose writer speaks for their robot_id.
+  std::string yaml = mission_yaml(174, "{enabled: true}", false);
+  yaml += "method: og\nbaseline: {resolution: 0.4}\n";
+  const std::filesystem::path file = dir_.path() / "mission.yaml";
+  speleo::test::write_file(file, yaml);
+  const std::filesystem::path out = dir_.path() / "out";
+  LogsOnFailure logs{out};
+  ASSERT_TRUE(run_mission(file, out).is_object());
+  const json summary = read_json(out / "mothership" / "summary.json");
+  EXPECT_TRUE(summary.value("/dds/robot_partitions_bound"_json_pointer, false));
+  EXPECT_EQ(summary.value("/dds/samples_refused_unbound"_json_pointer, -1), 0);
+  const json robots = summary.value("/baseline/robots"_json_pointer, json::array());
+  ASSERT_EQ(robots.size(), 2u) << summary.dump(2);
+  for (const json& r : robots) {
+    const std::uint32_t id = r.value("robot_id", 0u);
+    SCOPED_TRACE("robot " + std::to_string(id));
+    const json stats = read_json(out / "robots" / std::to_string(id) / "stats.json");
+    const int published = stats.value("/baseline/change_sets_published"_json_pointer, 0);
+    EXPECT_GT(published, 3) << stats.dump();
+    EXPECT_EQ(r.value("change_sets_received", -1), published) << r.dump();
+    const json peer = read_json(out / "robots" / std::to_string(3 - id) / "stats.json");
+    EXPECT_EQ(peer.value("peer_change_sets_applied", -1), published) << peer.dump();
+    EXPECT_EQ(stats.value("dds_samples_refused_unbound", -1), 0) << stats.dump();
+  }
 }
 
 /// @p argv must exit non-zero and say @p needles (the file, the field, the missing file).
