@@ -6,6 +6,8 @@
 #include <stdexcept>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
+#include <fastdds/rtps/writer/WriterDiscoveryInfo.h>
 
 namespace speleo::qos {
 
@@ -28,8 +30,9 @@ Participant::Participant(const ParticipantOptions& options, const std::filesyste
   if (options_.discovery_server) {
     server_watch_ = std::make_unique<ServerWatch>(discovery_server_prefix(*options_.discovery_server));
   }
+  const bool listen = server_watch_ != nullptr || binds_robot_partitions();
   participant_ = DomainParticipantFactory::get_instance()->create_participant(
-      options_.domain_id, qos, server_watch_.get(), StatusMask::none());
+      options_.domain_id, qos, listen ? &listener_ : nullptr, StatusMask::none());
   if (participant_ == nullptr) {
     throw std::runtime_error("dds: could not create a participant in domain " +
                              std::to_string(options_.domain_id) + " over " +
@@ -37,10 +40,47 @@ Participant::Participant(const ParticipantOptions& options, const std::filesyste
   }
 }
 
+void Participant::Listener::on_participant_discovery(
+    DomainParticipant* participant, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
+  if (owner_.server_watch_) owner_.server_watch_->on_participant_discovery(participant, std::move(info));
+}
+
+void Participant::Listener::on_publisher_discovery(DomainParticipant* participant,
+                                                   eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) {
+  if (owner_.binds_robot_partitions())
+    owner_.writer_partitions_.on_publisher_discovery(participant, std::move(info));
+}
+
 Participant::~Participant() {
   if (shaper_) shaper_->stop();  // what is still queued is dropped; later datagrams pass straight through
   participant_->delete_contained_entities();
   DomainParticipantFactory::get_instance()->delete_participant(participant_);
+}
+
+PublisherQos Participant::publisher_qos(std::string_view topic) const {
+  PublisherQos q = PUBLISHER_QOS_DEFAULT;
+  if (!binds_robot_partitions() || !is_robot_topic(topic)) return q;
+  if (!options_.robot_id)
+    throw std::invalid_argument(
+        std::string(topic) +
+        ": a robot topic's writer needs a robot participant (ParticipantOptions::robot_id)");
+  q.partition().push_back(robot_partition(*options_.robot_id).c_str());
+  return q;
+}
+
+SubscriberQos Participant::subscriber_qos(std::string_view topic) const {
+  SubscriberQos q = SUBSCRIBER_QOS_DEFAULT;
+  if (binds_robot_partitions() && is_robot_topic(topic)) q.partition().push_back(kAllRobotsPartition);
+  return q;
+}
+
+bool Participant::accepts(std::string_view topic, const SampleInfo& info, std::uint32_t robot_id) const {
+  if (!binds_robot_partitions() || !is_robot_topic(topic)) return true;
+  // This participant's own writers are not discovered: they publish in its own robot's partition.
+  const bool own = info.sample_identity.writer_guid().guidPrefix == participant_->guid().guidPrefix;
+  if (own ? options_.robot_id == robot_id : writer_partitions_.speaks_for(info, robot_id)) return true;
+  ++refused_unbound_;
+  return false;
 }
 
 Topic& Participant::topic(const std::string& topic_name, TypeSupport type) {

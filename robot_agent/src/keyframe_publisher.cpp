@@ -29,7 +29,7 @@ KeyframePublisher::KeyframePublisher(qos::Participant& participant, const Keyfra
   Topic& topic =
       participant_.topic(std::string(idl::kKeyframes.topic), TypeSupport(new speleo::KeyframePubSubType()));
   topic_ = &topic;
-  publisher_ = participant_.get().create_publisher(PUBLISHER_QOS_DEFAULT);
+  publisher_ = participant_.get().create_publisher(participant_.publisher_qos(idl::kKeyframes.topic));
   if (publisher_ == nullptr) throw std::runtime_error("keyframe publisher: could not create the publisher");
   writer_ = create_writer();
   if (writer_ == nullptr) {

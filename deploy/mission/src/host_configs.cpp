@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "speleo/io/atomic_file.hpp"
+#include "speleo/io/read_error.hpp"
 
 namespace speleo::mission {
 namespace {
@@ -58,6 +59,11 @@ std::string discovery_server_xml(const MissionOptions& m) {
 std::vector<std::filesystem::path> write_host_configs(const MissionOptions& m,
                                                       const std::filesystem::path& dir,
                                                       std::uint64_t epoch_ns) {
+  if (m.security.enabled && m.security.folder.empty())
+    throw io::ReadError(
+        m.file,
+        "dds.security.folder: a multi-host mission's configs name the PKI every host has a copy of "
+        "(make it with deploy/security/make-mission-pki.sh)");
   std::vector<std::filesystem::path> written;
   const auto put = [&](const std::filesystem::path& p, const std::string& text) {
     std::filesystem::create_directories(p.parent_path());
@@ -71,7 +77,7 @@ std::vector<std::filesystem::path> write_host_configs(const MissionOptions& m,
   if (m.mothership.enabled)
     put(dir / "mothership" / "mothership.yaml", mothership_config_yaml(m, "/var/lib/speleo/mothership"));
   if (m.relay) {
-    const std::string mission_text = read_all(m.file);
+    const std::string mission_text = m.security.enabled ? relay_mission_yaml(m) : read_all(m.file);
     for (const std::string role : {"relay", "earth"}) {
       std::vector<std::string> dds = {"--domain", std::to_string(m.domain_id), "--transport", m.transport};
       const std::vector<std::string> net = relay_network_args(m, role);

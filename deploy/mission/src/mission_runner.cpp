@@ -106,6 +106,22 @@ struct Child {
                   "-p", server.substr(colon + 1)});
 }
 
+/// Makes the mission's PKI in @p folder with @p script (every identity the mission needs); waits for it.
+void make_pki(const MissionOptions& m, const std::filesystem::path& script,
+              const std::filesystem::path& folder, const std::filesystem::path& log) {
+  if (script.empty() || access(script.c_str(), X_OK) != 0)
+    throw std::runtime_error("dds.security: no folder given and the PKI script " + script.string() +
+                             " is not executable");
+  std::vector<std::string> argv = {script.string(), folder.string()};
+  const std::vector<std::string> ids = security_identities(m);
+  argv.insert(argv.end(), ids.begin(), ids.end());
+  Child c = start(argv, log);
+  int status = 0;
+  waitpid(c.pid, &status, 0);
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    throw std::runtime_error("dds.security: " + script.string() + " failed (see " + log.string() + ")");
+}
+
 [[nodiscard]] bool robot_settled(const std::filesystem::path& dir) {
   const nlohmann::json j = nlohmann::json::parse(read_text(dir / "status.json"), nullptr, false);
   return j.is_object() && j.value("state", "") == "settled";
@@ -137,6 +153,11 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
 
   const std::filesystem::path robots_dir = run.output_dir / "robots";
   std::filesystem::create_directories(robots_dir);
+  if (mission.security.enabled && mission.security.folder.empty()) {
+    mission.security.folder = std::filesystem::absolute(run.output_dir / "pki").lexically_normal();
+    make_pki(mission, run.pki_script, mission.security.folder, run.output_dir / "pki.log");
+    std::cout << "  DDS Security: PKI made in " << mission.security.folder.string() << std::endl;
+  }
   std::vector<std::filesystem::path> dirs;
   for (std::size_t i = 0; i < mission.robots.size(); ++i) {
     const std::filesystem::path dir = robots_dir / std::to_string(mission.robots[i].id);
@@ -174,10 +195,16 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     const auto epoch = std::chrono::duration_cast<std::chrono::nanoseconds>(
                            std::chrono::system_clock::now().time_since_epoch())
                            .count();
+    // Secured: the relay reads dds.security from its copy of the mission file, with the PKI's absolute path.
+    std::filesystem::path relay_file = mission.file;
+    if (mission.security.enabled) {
+      relay_file = run.output_dir / "relay-mission.yaml";
+      write_text(relay_file, relay_mission_yaml(mission));
+    }
     for (const std::string role : {"earth", "run"}) {
       const std::string name = role == "run" ? "relay" : "earth";
       std::vector<std::string> argv = {
-          run.relay_executable.string(),     role,          mission.file.string(), "--output",
+          run.relay_executable.string(),     role,          relay_file.string(),   "--output",
           run.output_dir.string(),           "--epoch-ns",  std::to_string(epoch), "--domain",
           std::to_string(mission.domain_id), "--transport", mission.transport};
       const std::vector<std::string> net = relay_network_args(mission, name);
@@ -318,6 +345,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
                            {"file", mission.file.string()},
                            {"domain_id", mission.domain_id},
                            {"transport", mission.transport},
+                           {"security", mission.security.enabled},
                            {"stop_reason", outcome.stop_reason},
                            {"all_settled", outcome.all_settled},
                            {"wall_s", outcome.wall_s},
