@@ -4,8 +4,8 @@
 /// on loopback (domain 196, port 17396) that the test kills and starts again.
 ///
 /// Oracles: the watch's counts against what the test did to the server (killed once, started once); the
-/// subscriber's own counts of distinct and duplicate keyframes against what was published; the writer's
-/// GUID before and after.
+/// subscriber's own counts of distinct and duplicate keyframes against what was published, and of the writers
+/// it matched (one more after the renewal).
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -54,7 +54,9 @@ TEST(ServerWatch, CountsTheServersLossAndReturnAndARenewedWriterServesTheReaderA
   qos::Participant receiver(client());
   ASSERT_NE(sender.server_watch(), nullptr);
   robot_agent::KeyframeSubscriber sub(receiver, {}, nullptr);
-  robot_agent::KeyframePublisher pub(sender, {.robot_id = 7, .encoding = {}});
+  robot_agent::KeyframePublisherOptions po;
+  po.robot_id = 7;
+  robot_agent::KeyframePublisher pub(sender, po);
   ASSERT_TRUE(pub.wait_for_readers(1, std::chrono::seconds(20)));
   std::vector<gmm::Gaussian> g(1);
   g[0].weight = 1.0f;
@@ -63,10 +65,11 @@ TEST(ServerWatch, CountsTheServersLossAndReturnAndARenewedWriterServesTheReaderA
   ASSERT_TRUE(sub.wait_for([](const auto& s) { return s.accepted >= 3; }, std::chrono::seconds(10)));
   EXPECT_EQ(sender.server_watch()->losses(), 0u);
 
-  // The server goes away: its lease (2 s) runs out at the client.
+  // The server goes away: the lease it announced (fast-discovery-server's default, 20 s) runs out at the
+  // client.
   server->send(SIGKILL);
   (void)server->wait(std::chrono::seconds(5));
-  ASSERT_TRUE(poll([&] { return sender.server_watch()->lost(); }, std::chrono::seconds(15)));
+  ASSERT_TRUE(poll([&] { return sender.server_watch()->lost(); }, std::chrono::seconds(45)));
   EXPECT_EQ(sender.server_watch()->losses(), 1u);
   EXPECT_EQ(sender.server_watch()->returns(), 0u);
   server = std::make_unique<ChildProcess>(server_argv, dir / "server2.log");
@@ -75,11 +78,11 @@ TEST(ServerWatch, CountsTheServersLossAndReturnAndARenewedWriterServesTheReaderA
 
   // A new writer (a new GUID) writes the history again: the reader gets each keyframe a second time and
   // drops it as a duplicate; nothing counts as newly published.
-  const std::uint64_t matched_before = pub.stats().events.matched_total;
+  const std::uint64_t writers_before = sub.stats().events.matched_total;  // writers the reader ever matched
   EXPECT_EQ(pub.renew_writer(), 3u);
   ASSERT_TRUE(sub.wait_for([](const auto& s) { return s.duplicates >= 3; }, std::chrono::seconds(20)))
       << "the renewed writer's history did not reach the reader";
-  EXPECT_GT(pub.stats().events.matched_total, matched_before) << "no new match: the writer was not renewed";
+  EXPECT_EQ(sub.stats().events.matched_total, writers_before + 1) << "the reader matched no new writer";
   ASSERT_TRUE(pub.publish(kf));
   ASSERT_TRUE(sub.wait_for([](const auto& s) { return s.accepted >= 4; }, std::chrono::seconds(10)));
   const auto ss = sub.stats();
