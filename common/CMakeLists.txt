@@ -74,3 +74,7 @@ speleo_module(planning DEPS speleo::occupancy speleo::sensors speleo::geometry)
 
 # Exploration harness (issue 8, item 5): the DDS-free N-robot team with link models, coverage, statistics.
 speleo_module(explore DEPS speleo::planning speleo::sim speleo::gmm speleo::baselines speleo::occupancy)
+# explore's coverage_log: reader (coverage_log_yaml.cpp) uses speleo::io's YAML fields.
+if(TARGET speleo_explore)
+  target_link_libraries(speleo_explore PRIVATE yaml-cpp)
+endif()

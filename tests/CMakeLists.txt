@@ -81,7 +81,7 @@ speleo_test_suite(unit/robot_agent LIBS speleo::robot_agent)
 speleo_test_suite(unit/qos LIBS speleo::qos)
 
 # Exploration harness (issue 8, item 5): link model, coverage, time-to-coverage, the team, speleo-bench explore.
-speleo_test_suite(unit/explore LIBS speleo::explore nlohmann_json::nlohmann_json)
+speleo_test_suite(unit/explore LIBS speleo::explore speleo::io nlohmann_json::nlohmann_json yaml-cpp)
 if(TARGET test_unit_explore)
   add_dependencies(test_unit_explore speleo-bench)
 endif()

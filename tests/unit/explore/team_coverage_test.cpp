@@ -1,6 +1,9 @@
 // Team coverage against a brute-force count: every voxel box tested against every segment (slab test).
 #include "speleo/explore/team_coverage.hpp"
 
+#include "speleo/explore/observed_voxels.hpp"
+
+#include <algorithm>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -92,6 +95,47 @@ TEST(TeamCoverage, RefusesAnEmptyTruth) {
   g.size = Eigen::Vector3i(1, 1, 1);
   g.cells = {sim::VoxelState::outside};
   EXPECT_THROW(TeamCoverage{g}, std::invalid_argument);
+}
+
+TEST(ObservedVoxels, MarksTheVoxelsTeamCoverageMarksForTheSameRays) {
+  // What a robot records over DDS (--mode dds) is scored as the fast mode scores its rays: every voxel the
+  // team's coverage marks (free, occupied or outside) is in the robot's fresh list, once, and no other.
+  for (std::uint32_t seed : {4u, 5u}) {
+    const sim::VoxelGrid g = tiny_world(seed);
+    TeamCoverage coverage(g);
+    ObservedVoxels observed(CoverageLattice::of(g));
+    std::mt19937 rng(seed + 20);
+    std::uniform_real_distribution<double> x(-2.0, 2.5), y(-0.5, 3.5), z(-1.5, 2.0);
+    std::vector<std::uint32_t> fresh;
+    for (int scan = 0; scan < 10; ++scan) {
+      const Eigen::Vector3d origin(x(rng), y(rng), z(rng));
+      std::vector<Eigen::Vector3f> points;
+      for (int p = 0; p < 8; ++p) points.emplace_back(Eigen::Vector3d(x(rng), y(rng), z(rng)).cast<float>());
+      (void)coverage.add_scan(origin, points);
+      const std::size_t before = fresh.size();
+      const std::size_t added = observed.add_scan(origin, points, fresh);
+      EXPECT_EQ(added, fresh.size() - before);
+    }
+    std::vector<std::uint32_t> sorted = fresh;
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end()) << "an index twice";
+    std::size_t targets_seen = 0;
+    for (std::size_t i = 0; i < g.cells.size(); ++i) {
+      const bool in_list = std::binary_search(sorted.begin(), sorted.end(), static_cast<std::uint32_t>(i));
+      ASSERT_EQ(observed.seen(i), in_list) << i;
+      if (in_list && g.cells[i] != sim::VoxelState::outside) ++targets_seen;
+    }
+    EXPECT_EQ(targets_seen, coverage.observed());
+    EXPECT_EQ(observed.observed(), fresh.size());
+    EXPECT_GT(fresh.size(), 10u);
+  }
+}
+
+TEST(ObservedVoxels, RefusesABadLattice) {
+  EXPECT_THROW(ObservedVoxels(CoverageLattice{Eigen::Vector3d::Zero(), Eigen::Vector3i(0, 1, 1), 0.25}),
+               std::invalid_argument);
+  EXPECT_THROW(ObservedVoxels(CoverageLattice{Eigen::Vector3d::Zero(), Eigen::Vector3i(1, 1, 1), 0.0}),
+               std::invalid_argument);
 }
 
 }  // namespace

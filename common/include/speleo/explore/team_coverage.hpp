@@ -5,8 +5,9 @@
 ///
 /// A voxel is observed when a sensor ray passes through it or ends in it: every voxel of the ground-truth
 /// grid that the segment from the sensor to a measured point touches (Amanatides–Woo traversal of the
-/// segment clipped to the grid, the point's own voxel included). Only `free` and `occupied` voxels count,
-/// in the numerator and the denominator; `outside` voxels (rock, open air) are ignored.
+/// segment clipped to the grid, the point's own voxel included: for_each_segment_voxel, observed_voxels.hpp).
+/// Only `free` and `occupied` voxels count, in the numerator and the denominator; `outside` voxels (rock,
+/// open air) are ignored.
 
 #include <cstdint>
 #include <span>
