@@ -8,7 +8,7 @@ add_library(speleo_robot_agent STATIC ${robot_agent_srcs})
 target_include_directories(speleo_robot_agent PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
 target_link_libraries(speleo_robot_agent
   PUBLIC speleo::idl speleo::qos speleo::gmm speleo::sensors speleo::occupancy speleo::sim speleo::io
-         speleo::planning
+         speleo::planning speleo::explore
   PRIVATE yaml-cpp nlohmann_json::nlohmann_json speleo_warnings)
 add_library(speleo::robot_agent ALIAS speleo_robot_agent)
 

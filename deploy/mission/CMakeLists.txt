@@ -6,7 +6,7 @@ find_package(CLI11 REQUIRED)
 file(GLOB mission_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp")
 add_library(speleo_mission STATIC ${mission_srcs})
 target_include_directories(speleo_mission PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/include")
-target_link_libraries(speleo_mission PUBLIC speleo::geometry speleo::io speleo::planning
+target_link_libraries(speleo_mission PUBLIC speleo::geometry speleo::io speleo::planning speleo::explore
                                      PRIVATE yaml-cpp nlohmann_json::nlohmann_json speleo_warnings)
 add_library(speleo::mission ALIAS speleo_mission)
 

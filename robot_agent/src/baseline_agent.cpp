@@ -37,9 +37,10 @@ using Clock = std::chrono::steady_clock;
 }  // namespace
 
 BaselineAgent::BaselineAgent(qos::Participant& participant, const RobotOptions& options,
-                             AppliedHandler on_applied)
+                             AppliedHandler on_applied, PeerVoxelsHandler on_peer_voxels)
     : options_(options),
       on_applied_(std::move(on_applied)),
+      on_peer_voxels_(std::move(on_peer_voxels)),
       own_(map_options(options.baseline.resolution)),
       fusion_(baselines::default_fusion_model()) {
   if (options_.baseline.method == baselines::MapMethod::kGmm)
@@ -104,6 +105,7 @@ void BaselineAgent::on_peer_chunk(std::uint32_t robot, std::span<const occupancy
     apply_ms_.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     if (complete) ++applied_[robot];
   }
+  if (on_peer_voxels_) on_peer_voxels_(robot, voxels);
   if (complete && on_applied_) on_applied_(robot);
 }
 

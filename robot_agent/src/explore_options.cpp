@@ -11,8 +11,8 @@
 namespace speleo::robot_agent {
 
 ExploreInputOptions read_explore_input(const io::yaml::Fields& input, const std::filesystem::path& base) {
-  input.only(
-      {"kind", "world", "skip_missing", "start", "rate_hz", "camera_pitch", "duration_s", "time_scale"});
+  input.only({"kind", "world", "skip_missing", "start", "rate_hz", "camera_pitch", "duration_s", "time_scale",
+              "coverage_log"});
   ExploreInputOptions o;
   o.world = input.text("world", o.world);
   if (!sim::is_procedural_spec(o.world)) {
@@ -27,6 +27,7 @@ ExploreInputOptions read_explore_input(const io::yaml::Fields& input, const std:
   o.camera_pitch = input.number("camera_pitch", o.camera_pitch, -1.5707, 1.5707);
   o.duration_s = input.number("duration_s", o.duration_s, 0.1, 86400.0);
   o.time_scale = input.number("time_scale", o.time_scale, 0.01, 10.0);
+  if (input.has("coverage_log")) o.coverage_log = explore::read_coverage_log(input.child("coverage_log"));
   return o;
 }
 

@@ -43,7 +43,8 @@ bool ExploreSource::next(Frame& frame) {
                                                                0.0, options_.camera_pitch, s.yaw);
   const geometry::Pose body_world = map_in_mission_ * body_map;
   frame.index = next_;
-  frame.time_s = dt / clock_.scale;  // wall seconds after the first frame: the robot paces itself by it
+  frame.time_s = dt / clock_.scale;
+  frame.team_s = t0_ + dt;  // wall seconds after the first frame: the robot paces itself by it
   frame.optical_in_world = sim::DepthCamera::optical_pose(body_world);
   camera_->render(body_world, next_, frame.depth);
   ++next_;

@@ -131,6 +131,8 @@ RobotApp::RobotApp(RobotOptions options)
       grid_(grid_options(options_.grid, Eigen::Vector3d::Zero())),
       rng_(0x5eed0000u + options_.robot_id) {
   options_.validate();
+  if (options_.input.kind == InputKind::kExplore && options_.input.explore.coverage_log)
+    coverage_ = std::make_unique<CoverageRecorder>(*options_.input.explore.coverage_log);
   if (options_.grid.record_own_only)
     own_grid_ =
         std::make_unique<occupancy::OccupancyGrid>(grid_options(options_.grid, Eigen::Vector3d::Zero()));
@@ -170,8 +172,10 @@ RobotApp::RobotApp(RobotOptions options)
     };
   }
   keyframes_in_ = std::make_unique<KeyframeSubscriber>(
-      *participant_, so,
-      [this](const idl::ReceivedKeyframe& kf, const speleo::Keyframe&) { on_peer_keyframe(kf); });
+      *participant_, so, [this](const idl::ReceivedKeyframe& kf, const speleo::Keyframe& msg) {
+        peer_keyframe_bytes_ += speleo::Keyframe::getCdrSerializedSize(msg) + 4;  // as bytes_published
+        on_peer_keyframe(kf);
+      });
   odometry_out_ = std::make_unique<qos::TopicWriter<speleo::Odometry, speleo::OdometryPubSubType>>(
       *participant_, idl::kOdometry);
   status_out_ = std::make_unique<qos::TopicWriter<speleo::RobotStatus, speleo::RobotStatusPubSubType>>(
@@ -187,14 +191,14 @@ RobotApp::RobotApp(RobotOptions options)
       peers[p.id] = {planning::RobotRank{p.priority, p.id},
                      options_.start_transform.inverse() * p.start_transform};
     // Plans on a copy of the local grid once it holds an own keyframe (taken under the worker's lock).
-    explorer_ =
-        std::make_unique<ExplorerLoop>(eo, explore_start(options_), motion_, *participant_, options_.robot_id,
-                                       std::move(peers), [this](occupancy::OccupancyGrid& copy) {
-                                         if (grid_worker_->stats().own_update_ms.empty()) return false;
-                                         const auto hold = grid_worker_->lock();
-                                         copy = grid_;
-                                         return true;
-                                       });
+    explorer_ = std::make_unique<ExplorerLoop>(
+        eo, explore_start(options_), motion_, *participant_, options_.robot_id, std::move(peers),
+        [this](occupancy::OccupancyGrid& copy) {
+          if (grid_worker_->stats().own_update_ms.empty() && own_frames_in_grid_ == 0) return false;
+          const auto hold = grid_worker_->lock();
+          copy = grid_;
+          return true;
+        });
   }
   std::vector<std::uint32_t> peer_ids;
   for (const PeerOptions& p : options_.peers) peer_ids.push_back(p.id);
@@ -203,14 +207,23 @@ RobotApp::RobotApp(RobotOptions options)
       [this](std::uint32_t peer, PeerChange change) { on_peer_change(peer, change); });
   if (options_.baseline.method != baselines::MapMethod::kGmm) {
     // A peer's change set counts as its keyframe does: applied here, settling as for GMMs.
-    baseline_ = std::make_unique<BaselineAgent>(*participant_, options_, [this](std::uint32_t peer) {
-      {
-        const std::lock_guard lock(peers_mutex_);
-        if (const auto it = peers_.find(peer); it != peers_.end()) ++it->second.applied;
-      }
-      { const std::lock_guard lock(queue_mutex_); }
-      queue_changed_.notify_all();
-    });
+    BaselineAgent::PeerVoxelsHandler into_grid;
+    if (explorer_) {  // explore: a peer's voxels into the grid this robot plans on, as the fast mode's og
+      into_grid = [this](std::uint32_t, std::span<const occupancy::KeyedLogOdds> voxels) {
+        add_peer_voxels(voxels);
+      };
+    }
+    baseline_ = std::make_unique<BaselineAgent>(
+        *participant_, options_,
+        [this](std::uint32_t peer) {
+          {
+            const std::lock_guard lock(peers_mutex_);
+            if (const auto it = peers_.find(peer); it != peers_.end()) ++it->second.applied;
+          }
+          { const std::lock_guard lock(queue_mutex_); }
+          queue_changed_.notify_all();
+        },
+        std::move(into_grid));
   }
 }
 
@@ -265,6 +278,7 @@ int RobotApp::run(bool exit_when_settled) {
         watch_peer_stalls();
         publish_status();
         io::write_file_atomic(options_.output_dir / "stats.json", stats_json());  // live view, 1 Hz
+        record_link_sample();
         next_status += std::chrono::seconds(1);
       }
       if (peer_change_pending_.exchange(false)) {
@@ -322,8 +336,13 @@ void RobotApp::process_frame(Frame& frame) {
   grid_worker_->recentre(body.translation());
 
   const sensors::PointCloud points = camera_.to_points(frame.depth);
+  if (coverage_) {
+    coverage_->add_frame(frame.index, frame.team_s, TeamClock{options_.input.explore.time_scale}.now(),
+                         frame.optical_in_world, points);
+  }
   if (baseline_) {  // og / om: raw points into the baseline map, one change set per frame; no GMM
     baseline_->process_frame(frame.optical_in_world, points);
+    if (explorer_) add_own_points(optical, points);
     return;
   }
   if (points.size() < static_cast<std::size_t>(4 * options_.components)) {
@@ -527,6 +546,46 @@ void RobotApp::odometry_loop() {
   }
 }
 
+void RobotApp::add_own_points(const geometry::Pose& optical_in_map, const sensors::PointCloud& points) {
+  // The fast mode's og robot: every pixel_stride^2-th valid point of its own frame raytraced into the grid
+  // it plans on (the GMM robot's grid is built from its keyframes instead).
+  constexpr std::size_t kEvery = 4;
+  const Eigen::Matrix3f r = optical_in_map.rotation().cast<float>();
+  const Eigen::Vector3f t = optical_in_map.translation().cast<float>();
+  std::vector<Eigen::Vector3f> sparse;
+  sparse.reserve(points.size() / kEvery + 1);
+  for (std::size_t i = 0; i < points.size(); i += kEvery) sparse.push_back(r * points[i] + t);
+  occupancy::InsertOptions insert;
+  insert.max_range = options_.grid.max_range;
+  const auto hold = grid_worker_->lock();
+  (void)grid_.insert_points(t, sparse, insert);
+  ++own_frames_in_grid_;
+}
+
+void RobotApp::add_peer_voxels(std::span<const occupancy::KeyedLogOdds> voxels) {
+  // Change sets are keyed in the mission frame; this robot's grid lives in its map frame.
+  const geometry::Pose to_map = options_.start_transform.inverse();
+  const double res = options_.baseline.resolution;
+  const auto hold = grid_worker_->lock();
+  for (const occupancy::KeyedLogOdds& v : voxels) {  // each voxel's centre, placed in the cell holding it
+    const Eigen::Vector3d centre = (v.key.cast<double>() + Eigen::Vector3d::Constant(0.5)) * res;
+    if (const auto index = grid_.index_of(to_map.apply(centre))) grid_.set_log_odds(*index, v.log_odds);
+  }
+}
+
+std::pair<std::uint64_t, std::uint64_t> RobotApp::map_bytes() const {
+  if (baseline_) {
+    return {baseline_->publisher_stats().bytes_published, baseline_->subscriber_stats().assembler.bytes};
+  }
+  return {keyframes_out_->stats().bytes_published, peer_keyframe_bytes_.load()};
+}
+
+void RobotApp::record_link_sample() {
+  if (!coverage_) return;
+  const auto [sent, received] = map_bytes();
+  coverage_->add_link_sample(TeamClock{options_.input.explore.time_scale}.now(), sent, received);
+}
+
 std::string RobotApp::stats_json() const {
   using nlohmann::json;
   const KeyframePublisherStats ks = keyframes_out_->stats();
@@ -643,6 +702,8 @@ std::string RobotApp::stats_json() const {
         {"occupied", counts[2]},
         {"file", "grid.bin"}}},
       {"explore", explorer_ ? explorer_->stats_json() : json(nullptr)},
+      {"peer_bytes_received", map_bytes().second},
+      {"coverage_log", coverage_ ? coverage_->stats_json() : json(nullptr)},
       {"gmm_map_components", map_.size()},
       {"dds",
        {{"domain_id", options_.dds.domain_id},
@@ -683,6 +744,10 @@ void RobotApp::write_outputs() {
   }
   if (!map_.empty()) io::write_map_json(dir / "map.json", gmm::KeyframeGmm{map_, geometry::Pose()});
   if (baseline_) baseline_->write_outputs(dir);
+  if (coverage_) {
+    record_link_sample();
+    coverage_->write(dir);
+  }
   io::write_file_atomic(dir / "stats.json", stats_json());
   io::write_file_atomic(
       dir / "status.json",

@@ -131,9 +131,26 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const YAML::Node root = io::yaml::load_yaml_file(path);
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
-  top.only({"mission", "duration_s", "stop_when_settled", "stop_timeout_s", "world", "skip_missing", "dds",
-            "link_budget", "gmm", "keyframes", "grid", "camera", "robots", "mothership", "relay", "hosts",
-            "method", "baseline", "planner"});
+  top.only({"mission",
+            "duration_s",
+            "stop_when_settled",
+            "stop_timeout_s",
+            "world",
+            "skip_missing",
+            "dds",
+            "link_budget",
+            "gmm",
+            "keyframes",
+            "grid",
+            "camera",
+            "robots",
+            "mothership",
+            "relay",
+            "hosts",
+            "method",
+            "baseline",
+            "planner",
+            "coverage_log"});
   MissionOptions m;
   m.file = path;
   m.relay = top.has("relay");
@@ -220,6 +237,8 @@ MissionOptions load_mission(const std::filesystem::path& path) {
       static_cast<std::uint32_t>(ms.integer("summary_priority", mo.summary_priority, 0, 1000));
   mo.summary_deadline_s = ms.number("summary_deadline_s", mo.summary_deadline_s, 0.0, 1e7);
   mo.stall_timeout_s = ms.number("stall_timeout_s", mo.stall_timeout_s, 0.0, 86400.0);
+
+  if (top.has("coverage_log")) m.coverage_log = explore::read_coverage_log(top.child("coverage_log"));
 
   // Exploring robots' planner: section, checked on its own first so an error names it, not a robot.
   if (top.has("planner")) (void)planning::read_planner_config(top.child("planner"));
@@ -308,6 +327,7 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
     input["camera_pitch"] = r.camera_pitch;
     input["duration_s"] = r.duration_s;
     input["time_scale"] = r.time_scale;
+    if (m.coverage_log) input["coverage_log"] = YAML::Load(explore::coverage_log_yaml(*m.coverage_log));
   } else {
     input["folder"] = r.tum_folder.string();
     input["rate_hz"] = r.rate_hz;

@@ -129,6 +129,7 @@ bool MissionOutcome::ok() const {
 
 MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& run,
                            const std::atomic<bool>& stop) {
+  std::ostream& out = run.log != nullptr ? *run.log : std::cout;
   MissionOptions mission = mission_in;
   if (run.domain_id) mission.domain_id = *run.domain_id;
   if (run.transport) mission.transport = *run.transport;
@@ -152,8 +153,8 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   Child discovery;
   if (mission.hosts.count("discovery")) {
     discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log");
-    std::cout << "  discovery server started (pid " << discovery.pid << ") on "
-              << *mission.network.discovery_server << std::endl;
+    out << "  discovery server started (pid " << discovery.pid << ") on " << *mission.network.discovery_server
+        << std::endl;
   }
   // The mothership (issue 5): started before the robots, stopped after them (SIGTERM: a final export).
   Child mothership;
@@ -165,8 +166,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
         start(in_host(mission, "mothership",
                       {run.mothership_executable.string(), "--config", (dir / "mothership.yaml").string()}),
               dir / "mothership.log");
-    std::cout << "  mothership started (pid " << mothership.pid << "), exports in " << dir.string()
-              << std::endl;
+    out << "  mothership started (pid " << mothership.pid << "), exports in " << dir.string() << std::endl;
   }
   // The relay chain and the Earth station (issue 6): started first, on one mission clock, stopped last.
   std::vector<std::pair<std::string, Child>> services;
@@ -183,16 +183,15 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       const std::vector<std::string> net = relay_network_args(mission, name);
       argv.insert(argv.end(), net.begin(), net.end());
       services.emplace_back(name, start(in_host(mission, name, argv), run.output_dir / (name + ".log")));
-      std::cout << "  " << name << " started (pid " << services.back().second.pid << ")" << std::endl;
+      out << "  " << name << " started (pid " << services.back().second.pid << ")" << std::endl;
     }
   }
   std::vector<Child> children(mission.robots.size());
   std::vector<bool> started(mission.robots.size(), false);
   const auto t0 = Clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
-  std::cout << "mission " << mission.name << ": " << mission.robots.size() << " robots, domain "
-            << mission.domain_id << ", " << mission.transport << ", at most " << duration_s << " s"
-            << std::endl;
+  out << "mission " << mission.name << ": " << mission.robots.size() << " robots, domain "
+      << mission.domain_id << ", " << mission.transport << ", at most " << duration_s << " s" << std::endl;
   while (true) {
     for (std::size_t i = 0; i < children.size(); ++i) {
       if (!started[i] && elapsed() >= mission.robots[i].start_delay_s) {
@@ -201,8 +200,8 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
                                      (dirs[i] / "robot.yaml").string(), "--output", dirs[i].string()}),
                             dirs[i] / "robot.log");
         started[i] = true;
-        std::cout << "  robot " << mission.robots[i].id << " started (pid " << children[i].pid << ") at "
-                  << elapsed() << " s" << std::endl;
+        out << "  robot " << mission.robots[i].id << " started (pid " << children[i].pid << ") at "
+            << elapsed() << " s" << std::endl;
       }
       children[i].poll();
     }
@@ -294,8 +293,8 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       mothership.exit_code = 128 + SIGKILL;
     }
     if (*mothership.exit_code != 0)
-      std::cout << "  mothership exited " << *mothership.exit_code << " (see mothership/mothership.log)"
-                << std::endl;
+      out << "  mothership exited " << *mothership.exit_code << " (see mothership/mothership.log)"
+          << std::endl;
   }
   if (discovery.pid > 0) {
     discovery.poll();

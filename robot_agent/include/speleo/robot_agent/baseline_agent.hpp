@@ -42,9 +42,13 @@ class BaselineAgent {
  public:
   /// Called (DDS thread) when a peer's change set has been fully applied here.
   using AppliedHandler = std::function<void(std::uint32_t peer)>;
+  /// Called (DDS thread) with every chunk of a peer's voxels (mission frame, this map's lattice) once it is
+  /// fused here: an exploring robot writes them into the grid it plans on.
+  using PeerVoxelsHandler = std::function<void(std::uint32_t peer, std::span<const occupancy::KeyedLogOdds>)>;
 
   /// @throws std::invalid_argument when options.baseline.method is gmm, std::runtime_error from DDS.
-  BaselineAgent(qos::Participant& participant, const RobotOptions& options, AppliedHandler on_applied);
+  BaselineAgent(qos::Participant& participant, const RobotOptions& options, AppliedHandler on_applied,
+                PeerVoxelsHandler on_peer_voxels = {});
   ~BaselineAgent();
   BaselineAgent(const BaselineAgent&) = delete;
   BaselineAgent& operator=(const BaselineAgent&) = delete;
@@ -67,6 +71,7 @@ class BaselineAgent {
 
   RobotOptions options_;
   AppliedHandler on_applied_;
+  PeerVoxelsHandler on_peer_voxels_;
   occupancy::SparseOccupancyMap own_;  // main thread only
   occupancy::InsertOptions insert_;
   mutable std::mutex mutex_;  // fusion_, applied_, timings

@@ -13,6 +13,13 @@
 ///   camera_pitch: 0.0            # rad, positive looks down
 ///   duration_s: 60               # simulated seconds of exploring; then it stops and its input is done
 ///   time_scale: 1.0              # simulated seconds per wall second (< 1: slow motion, for slow machines)
+///   coverage_log:                # optional (speleo-bench explore --mode dds): which voxels of a
+///   ground-truth
+///     origin: [x, y, z]          #   lattice (mission frame) the robot's own rays observed, per frame, and
+///     its size: [nx, ny, nz]         #   map bytes sent and received at 1 Hz (coverage_recorder.hpp)
+///     resolution: 0.25
+///     point_stride: 4            #   every 4th valid point of a frame is a ray (the fast mode's
+///     pixel_stride^2)
 /// planner: {...}                 # speleo/planning/planner_yaml.hpp (optional: the defaults)
 /// ```
 ///
@@ -21,7 +28,10 @@
 
 #include <array>
 #include <filesystem>
+#include <optional>
 #include <string>
+
+#include "speleo/explore/coverage_log_yaml.hpp"
 
 namespace speleo::io::yaml {
 class Fields;
@@ -37,6 +47,7 @@ struct ExploreInputOptions {
   double camera_pitch = 0.0;
   double duration_s = 60.0;
   double time_scale = 1.0;
+  std::optional<explore::CoverageLogOptions> coverage_log;
 };
 
 /// Reads an `input:` mapping of kind explore (relative world paths against @p base).

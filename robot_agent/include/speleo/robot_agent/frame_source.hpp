@@ -19,6 +19,7 @@ namespace speleo::robot_agent {
 struct Frame {
   std::size_t index = 0;
   double time_s = 0.0;              ///< from the first frame (the robot paces itself by it)
+  double team_s = 0.0;              ///< explore input: the team time the frame shows (team_clock.hpp)
   geometry::Pose optical_in_world;  ///< optical frame -> mission frame
   sensors::DepthImage depth;
 };

@@ -46,6 +46,7 @@
 #include "speleo/qos/stall_watch.hpp"
 #include "speleo/qos/topic_endpoints.hpp"
 #include "speleo/robot_agent/baseline_agent.hpp"
+#include "speleo/robot_agent/coverage_recorder.hpp"
 #include "speleo/robot_agent/explorer_loop.hpp"
 #include "speleo/robot_agent/frame_source.hpp"
 #include "speleo/robot_agent/grid_worker.hpp"
@@ -113,6 +114,13 @@ class RobotApp {
   [[nodiscard]] std::string stats_json() const;
   [[nodiscard]] std::uint64_t deadline_misses() const;
   void set_phase(RobotPhase phase);
+  /// Map bytes published (keyframes, or change sets) and received from peers (explore's link log).
+  [[nodiscard]] std::pair<std::uint64_t, std::uint64_t> map_bytes() const;
+  void record_link_sample();
+  /// Explore with method og / om: the own frame's points and the peers' change sets into grid_, the grid
+  /// the planner copies (the GMM robot fills it from keyframes through the grid worker).
+  void add_own_points(const geometry::Pose& optical_in_map, const sensors::PointCloud& points);
+  void add_peer_voxels(std::span<const occupancy::KeyedLogOdds> voxels);
 
   RobotOptions options_;
   /// Explore input: where the robot is at any team time (explorer_loop.hpp commits, all read); else null.
@@ -160,6 +168,12 @@ class RobotApp {
   std::atomic<bool> odometry_stopped_{false};
   std::atomic<bool> peer_change_pending_{false};  ///< a peer was lost, left or came back: write stats.json
   std::atomic<std::uint64_t> status_published_{0};
+  /// Serialised sizes (+ 4 encapsulation bytes, as bytes_published) of the peers' keyframes taken (DDS
+  /// thread).
+  std::atomic<std::uint64_t> peer_keyframe_bytes_{0};
+  std::atomic<std::uint64_t> own_frames_in_grid_{0};  ///< explore og / om: own frames raytraced into grid_
+  /// Explore input with a coverage_log: own rays' observed voxels and map bytes (coverage_recorder.hpp).
+  std::unique_ptr<CoverageRecorder> coverage_;
   /// Fed from DDS threads, asked by the main thread (thread-safe itself); null when the watch is off.
   std::unique_ptr<qos::StallWatch> stall_watch_;
 

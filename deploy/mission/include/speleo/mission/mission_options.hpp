@@ -38,6 +38,9 @@
 ///     # input: {kind: explore, start: [x, y, z, yaw], rate_hz: 10, duration_s: 60, time_scale: 1}
 ///     # planner: {priority: 1}                      # over the mission's planner: section, key by key
 /// planner: {budget: 200, robot_radius: 0.4}         # explore: every robot's planner (planner_yaml.hpp)
+/// coverage_log: {origin: [x, y, z], size: [nx, ny, nz], resolution: 0.25}   # explore: every robot records
+/// #   the ground-truth voxels its rays observe (speleo/explore/coverage_log_yaml.hpp; speleo-bench explore
+/// #   --mode dds writes it)
 /// ```
 
 #include <array>
@@ -49,6 +52,7 @@
 #include <vector>
 
 #include "speleo/baselines/map_method.hpp"
+#include "speleo/explore/coverage_log_yaml.hpp"
 #include "speleo/io/dds_network_fields.hpp"
 #include "speleo/io/pacing_fields.hpp"
 
@@ -150,6 +154,8 @@ struct MissionOptions {
   /// The file has a `relay:` section: speleo-mission starts speleo-relay and its Earth station, which read
   /// and validate that section themselves.
   bool relay = false;
+  /// `coverage_log:` every exploring robot's coverage log (robot_agent/coverage_recorder.hpp); none: off.
+  std::optional<explore::CoverageLogOptions> coverage_log;
 };
 
 /// @brief Loads and validates @p path. @throws io::ReadError naming the file and the field

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,6 +26,7 @@ struct RunOptions {
   std::filesystem::path
       mothership_executable;               ///< speleo-mothership (when the mission's mothership is enabled)
   std::filesystem::path relay_executable;  ///< speleo-relay (started when the mission has a relay: section)
+  std::ostream* log = nullptr;             ///< the launcher's progress lines; null: std::cout
 };
 
 /// @brief What happened to one robot.
