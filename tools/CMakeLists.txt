@@ -10,6 +10,11 @@ add_executable(speleo-bench ${bench_srcs})
 # speleo::mission is deploy/mission's DDS-free mission-file parser (evaluate --mission reads the same file).
 target_link_libraries(speleo-bench PRIVATE speleo::io speleo::io_pcl speleo::gmm speleo::sensors speleo::baselines
                                            speleo::sim speleo::mission speleo::explore CLI11::CLI11 speleo_warnings)
+# explore --mode dds runs real missions: the robot and mothership executables by their build paths unless
+# --robot-bin / --mothership-bin say otherwise.
+target_compile_definitions(speleo-bench PRIVATE SPELEO_ROBOT_EXECUTABLE="$<TARGET_FILE:speleo-robot>"
+                                                SPELEO_MOTHERSHIP_EXECUTABLE="$<TARGET_FILE:speleo-mothership>")
+add_dependencies(speleo-bench speleo-robot speleo-mothership)
 
 file(GLOB sim_cli_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_sim/*.cpp")
 if(sim_cli_srcs)

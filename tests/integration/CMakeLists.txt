@@ -27,6 +27,14 @@ target_link_libraries(test_explore_mission PRIVATE speleo_test_support GTest::gt
 add_dependencies(test_explore_mission speleo-mission speleo-robot)
 gtest_discover_tests(test_explore_mission DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "integration" TIMEOUT 150)
 
+# speleo-bench explore --mode dds (explore/explore_dds_test.cpp, label explore): one trial of real exploring
+# robots and a mothership, scored by the bench and checked against a recount here; domain 181.
+add_executable(test_explore_dds "${CMAKE_CURRENT_SOURCE_DIR}/explore/explore_dds_test.cpp")
+target_link_libraries(test_explore_dds PRIVATE speleo_test_support GTest::gtest_main speleo::sim
+                                               nlohmann_json::nlohmann_json speleo_warnings)
+add_dependencies(test_explore_dds speleo-bench speleo-robot speleo-mothership)
+speleo_discover_tests(test_explore_dds LABELS integration explore TIMEOUT 180)
+
 # kill -9 a robot and restart it (restart/, issue 9, labels fault and integration): a real speleo-robot killed
 # twice and restarted on its folder, a real speleo-mothership; domain 161.
 add_executable(test_robot_restart "${CMAKE_CURRENT_SOURCE_DIR}/restart/robot_restart_test.cpp")

@@ -5,8 +5,9 @@
 /// writes, into --output: time_to_coverage.json ({"<method>": {"<rate Mbit/s | unlimited>": {"25":
 /// {"mean": s, "ci95": s}, "50", "75", "85"}}}; ci95 null for a single trial), summary.json (options,
 /// how many trials reached each level, per-trial collisions, bytes, plans, CPU time), trials/*.csv (the
-/// coverage curve and each robot's bytes sent and received), plots/*.png. `--mode dds|tc` are run by
-/// speleo-mission (real robot processes); this command says so and exits 2.
+/// coverage curve and each robot's bytes sent and received), plots/*.png. `--mode dds` runs each trial as
+/// a real mission of speleo-robot processes and a mothership over Fast DDS on this machine, scored from
+/// what the robots record (explore_dds.hpp). `--mode tc` is not built yet (exit 2).
 
 #include <cstdint>
 #include <filesystem>
@@ -29,6 +30,12 @@ struct ExploreBenchOptions {
   double truth_resolution_m = 0.25;  ///< ground-truth voxels for coverage
   std::filesystem::path output;
   bool quiet = false;
+  // --mode dds
+  std::uint32_t domain_id = 180;  ///< DDS domain of the trials' missions
+  double time_scale = 1.0;        ///< team seconds per wall second (< 1: slow motion on a loaded machine)
+  double margin_s = 60.0;         ///< wall seconds a trial may run beyond duration / time_scale
+  std::filesystem::path robot_executable;       ///< empty: the build's speleo-robot
+  std::filesystem::path mothership_executable;  ///< empty: the build's speleo-mothership
 };
 
 /// Runs the sweep; returns the process exit code (2: bad option or a mode this command does not run).

@@ -69,7 +69,18 @@ int main(int argc, char** argv) {
   explore_cmd->add_option("--trials", explore.trials, "trials per method and rate")
       ->check(CLI::Range(1, 10000));
   explore_cmd->add_option("--duration", explore.duration_s, "seconds per trial")->check(CLI::Range(1.0, 1e5));
-  explore_cmd->add_option("--mode", explore.mode, "fast (here); dds and tc: speleo-mission");
+  explore_cmd
+      ->add_option("--mode", explore.mode, "fast (discrete events, no DDS) or dds (real robot processes)")
+      ->check(CLI::IsMember({"fast", "dds", "tc"}));
+  explore_cmd->add_option("--domain", explore.domain_id, "dds: DDS domain of the trials' missions")
+      ->check(CLI::Range(0, 232));
+  explore_cmd->add_option("--time-scale", explore.time_scale, "dds: team seconds per wall second")
+      ->check(CLI::Range(0.01, 10.0));
+  explore_cmd->add_option("--margin", explore.margin_s, "dds: wall seconds a trial may run past its duration")
+      ->check(CLI::Range(0.0, 3600.0));
+  explore_cmd->add_option("--robot-bin", explore.robot_executable, "dds: speleo-robot executable");
+  explore_cmd->add_option("--mothership-bin", explore.mothership_executable,
+                          "dds: speleo-mothership executable");
   explore_cmd->add_option("--seed", explore.seed, "trial k uses seed + k");
   explore_cmd->add_option("--world", explore.world, "world spec (procedural:..., .world, mesh)");
   explore_cmd->add_option("--budget", explore.budget, "MCTS iterations per planning cycle")

@@ -128,13 +128,16 @@ TEST(ExploreCli, WritesTimeToCoverageInTheIssuesShape) {
   }
 }
 
-TEST(ExploreCli, LeavesDdsAndTcModesToSpeleoMission) {
+TEST(ExploreCli, TcModeIsNotBuiltAndDdsModeRefusesABadMethodBeforeStarting) {
   ScratchDir dir;
-  for (const char* mode : {"dds", "tc"}) {
-    const auto r = run_command({bench(), "explore", "--mode", mode, "--output", dir.path().string()});
-    EXPECT_EQ(r.exit_code, 2) << r.output;
-    EXPECT_NE(r.output.find("speleo-mission"), std::string::npos) << r.output;
-  }
+  const auto tc = run_command({bench(), "explore", "--mode", "tc", "--output", dir.path().string()});
+  EXPECT_EQ(tc.exit_code, 2) << tc.output;
+  EXPECT_NE(tc.output.find("not built"), std::string::npos) << tc.output;
+  const auto dds =
+      run_command({bench(), "explore", "--mode", "dds", "--method", "om", "--output", dir.path().string()});
+  EXPECT_EQ(dds.exit_code, 2) << dds.output;
+  EXPECT_NE(dds.output.find("'om'"), std::string::npos) << dds.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "runs"));
   const auto bad = run_command({bench(), "explore", "--rate", "fast", "--output", dir.path().string()});
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--rate"), std::string::npos) << bad.output;

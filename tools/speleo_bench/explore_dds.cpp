@@ -1,0 +1,489 @@
+#include "explore_dds.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "explore_output.hpp"
+#include "machine_info.hpp"
+#include "speleo/explore/coverage_log_yaml.hpp"
+#include "speleo/explore/exploration_team.hpp"
+#include "speleo/io/atomic_file.hpp"
+#include "speleo/io/read_error.hpp"
+#include "speleo/mission/mission_options.hpp"
+#include "speleo/mission/mission_runner.hpp"
+
+#ifndef SPELEO_ROBOT_EXECUTABLE
+#define SPELEO_ROBOT_EXECUTABLE "speleo-robot"
+#endif
+#ifndef SPELEO_MOTHERSHIP_EXECUTABLE
+#define SPELEO_MOTHERSHIP_EXECUTABLE "speleo-mothership"
+#endif
+
+namespace speleo::bench {
+namespace {
+
+using nlohmann::json;
+
+/// Robot i's start as the fast mode places it (exploration_team.cpp): x y z yaw in the world (= mission)
+/// frame.
+std::array<double, 4> start_of(const explore::ExplorationWorld& w, std::size_t robots, std::size_t i) {
+  const auto& nodes = w.world.interior_points;
+  const explore::TeamOptions defaults;
+  const std::size_t k = 1 + (robots - 1 - i) * static_cast<std::size_t>(defaults.start_spacing_nodes);
+  if (nodes.size() < k + 2) throw std::invalid_argument("--robots: the world has too few centreline nodes");
+  const double yaw = std::atan2(nodes[k + 1].y() - nodes[k].y(), nodes[k + 1].x() - nodes[k].x());
+  return {nodes[k].x(), nodes[k].y(), nodes[k].z(), yaw};
+}
+
+std::string mission_yaml(const ExploreBenchOptions& o, const explore::ExplorationWorld& w,
+                         const std::string& method, const ExploreRate& rate, std::uint64_t seed,
+                         const std::string& name) {
+  std::ostringstream y;
+  y.precision(17);
+  y << "# written by speleo-bench explore --mode dds (tools/speleo_bench/explore_dds.hpp)\n"
+    << "mission: " << name << "\n"
+    << "duration_s: " << o.duration_s / o.time_scale + o.margin_s << "\n"
+    << "stop_when_settled: true\nstop_timeout_s: 10\n"
+    << "world: \"" << o.world << "\"\n"
+    << "dds: {domain_id: " << o.domain_id << ", transport: udp}\n";
+  if (std::isfinite(rate.bytes_per_second)) {
+    const auto per_100ms =
+        static_cast<std::uint32_t>(std::max(64.0, std::round(rate.bytes_per_second / 10.0)));
+    y << "link_budget: {bytes_per_period: " << per_100ms << ", period_ms: 100}\n";
+  }
+  explore::CoverageLogOptions log;
+  log.lattice = explore::CoverageLattice::of(w.truth);
+  log.point_stride = explore::TeamOptions().pixel_stride * explore::TeamOptions().pixel_stride;
+  y << "method: " << method << "\n"
+    << "baseline: {resolution: 0.2}\n"
+    << "gmm: {components: 100, max_iterations: 30}\nkeyframes: {lambda: 0.6}\n"
+    << "grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10.0, record_own_only: false}\n"
+    << "camera: {width: 320, height: 240, min_range: 0.1, max_range: 10.0, noise: true}\n"
+    << "coverage_log: " << explore::coverage_log_yaml(log) << "\n"
+    << "planner: {budget: " << o.budget << "}\nrobots:\n";
+  for (std::size_t i = 0; i < o.robots; ++i) {
+    const std::array<double, 4> s = start_of(w, o.robots, i);
+    y << "  - id: " << i + 1 << "\n"
+      << "    start_transform: [" << s[0] << ", " << s[1] << ", " << s[2] << ", 0, 0, " << s[3] << "]\n"
+      << "    input: {kind: explore, start: [" << s[0] << ", " << s[1] << ", " << s[2] << ", " << s[3]
+      << "], rate_hz: " << o.frame_rate_hz << ", duration_s: " << o.duration_s
+      << ", time_scale: " << o.time_scale << "}\n"
+      << "    planner: {priority: " << i << ", seed: " << seed * 100 + i << "}\n";
+  }
+  return y.str();
+}
+
+json read_json(const std::filesystem::path& file) {
+  try {
+    return json::parse(io::read_file(file));
+  } catch (const io::ReadError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw io::ReadError(file, e.what());
+  }
+}
+
+/// The rows of a CSV of numbers whose first line is exactly @p header.
+std::vector<std::vector<double>> read_numbers_csv(const std::filesystem::path& file,
+                                                  const std::string& header) {
+  std::ifstream in(file);
+  if (!in) throw io::ReadError(file, "cannot be read");
+  std::string line;
+  if (!std::getline(in, line) || line != header)
+    throw io::ReadError(file, "line 1: expected '" + header + "'");
+  const auto columns = static_cast<std::size_t>(std::count(header.begin(), header.end(), ',') + 1);
+  std::vector<std::vector<double>> rows;
+  for (std::size_t number = 2; std::getline(in, line); ++number) {
+    if (line.empty()) continue;
+    std::vector<double> row;
+    std::stringstream cells(line);
+    std::string cell;
+    while (std::getline(cells, cell, ',')) {
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str() || *end != '\0' || !std::isfinite(v))
+        throw io::ReadError(file, "line " + std::to_string(number) + ": '" + cell + "' is not a number");
+      row.push_back(v);
+    }
+    if (row.size() != columns)
+      throw io::ReadError(file, "line " + std::to_string(number) + ": expected " + std::to_string(columns) +
+                                    " values, got " + std::to_string(row.size()));
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+double percentile(std::vector<double> v, double q) {  // nearest rank
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const auto rank = static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size())));
+  return v[std::min(v.size() - 1, rank == 0 ? 0 : rank - 1)];
+}
+
+/// The value of a step series (times ascending) at @p t: the last row at or before it, else @p before.
+template <class Row, class Get>
+auto step_value(const std::vector<Row>& rows, double t, Get get, decltype(get(rows.front())) before) {
+  auto value = before;
+  for (const Row& r : rows) {
+    if (r[0] > t + 1e-9) break;
+    value = get(r);
+  }
+  return value;
+}
+
+struct RobotLogs {
+  std::uint32_t id = 0;
+  std::vector<std::vector<double>> frames;  // frame,due_team_s,done_team_s,rays,new_voxels
+  std::vector<std::vector<double>> voxels;  // frame,index
+  std::vector<std::vector<double>> link;    // team_s,bytes_sent,bytes_received
+  std::vector<std::vector<double>> flown;   // team_s,x,y,z (from unix_s,team_s,x,y,z,yaw)
+  json stats;
+};
+
+RobotLogs read_robot(const std::filesystem::path& dir, std::uint32_t id) {
+  RobotLogs r;
+  r.id = id;
+  r.stats = read_json(dir / "stats.json");
+  r.frames = read_numbers_csv(dir / "coverage_frames.csv", "frame,due_team_s,done_team_s,rays,new_voxels");
+  r.voxels = read_numbers_csv(dir / "observed_voxels.csv", "frame,index");
+  r.link = read_numbers_csv(dir / "link_log.csv", "team_s,bytes_sent,bytes_received");
+  if (std::filesystem::exists(dir / "flown.csv")) {
+    for (const auto& row : read_numbers_csv(dir / "flown.csv", "unix_s,team_s,x,y,z,yaw"))
+      r.flown.push_back({row[1], row[2], row[3], row[4]});
+  }
+  return r;
+}
+
+struct Scored {
+  explore::TrialResult result;
+  json robots = json::array();
+  double t0 = 0.0;
+};
+
+/// The team's coverage curve, bytes and positions from the robots' logs (see the file comment).
+Scored score(const sim::VoxelGrid& truth, const std::vector<RobotLogs>& logs, const ExploreBenchOptions& o,
+             const std::filesystem::path& run_dir) {
+  Scored out;
+  double t0 = std::numeric_limits<double>::infinity();
+  for (const RobotLogs& r : logs) {
+    if (!r.frames.empty()) t0 = std::min(t0, r.frames.front()[1]);
+  }
+  if (!std::isfinite(t0)) throw io::ReadError(run_dir, "no robot recorded a frame (coverage_frames.csv)");
+  out.t0 = t0;
+  struct Event {
+    double t;
+    std::size_t index;
+  };
+  std::vector<Event> events;
+  for (const RobotLogs& r : logs) {
+    std::map<long long, double> done;  // frame -> done team time
+    std::size_t fresh_total = 0;
+    for (const auto& f : r.frames) {
+      done[std::llround(f[0])] = std::max(f[1], f[2]) - t0;  // not before the time the frame shows
+      fresh_total += static_cast<std::size_t>(f[4]);
+    }
+    if (fresh_total != r.voxels.size())
+      throw io::ReadError(run_dir / "robots" / std::to_string(r.id) / "observed_voxels.csv",
+                          std::to_string(r.voxels.size()) + " voxels, but coverage_frames.csv counts " +
+                              std::to_string(fresh_total));
+    for (const auto& v : r.voxels) {
+      const auto it = done.find(std::llround(v[0]));
+      const auto index = static_cast<std::size_t>(v[1]);
+      if (it == done.end() || index >= truth.cells.size())
+        throw io::ReadError(run_dir / "robots" / std::to_string(r.id) / "observed_voxels.csv",
+                            "a voxel of an unknown frame or outside the lattice");
+      events.push_back({it->second, index});
+    }
+  }
+  std::stable_sort(events.begin(), events.end(), [](const Event& a, const Event& b) { return a.t < b.t; });
+  std::size_t targets = 0;
+  for (sim::VoxelState s : truth.cells) targets += s != sim::VoxelState::outside ? 1 : 0;
+  std::vector<std::uint8_t> seen(truth.cells.size(), 0);
+  std::size_t observed = 0, next = 0;
+  explore::TrialResult& res = out.result;
+  res.sent_bytes.assign(logs.size(), {});
+  res.received_bytes.assign(logs.size(), {});
+  res.robots.resize(logs.size());
+  for (std::size_t i = 0; i < logs.size(); ++i) res.robots[i].id = logs[i].id;
+  std::vector<double> times;
+  for (double t = 0.0; t < o.duration_s - 1e-9; t += 1.0) times.push_back(t);
+  times.push_back(o.duration_s);
+  for (const double t : times) {
+    for (; next < events.size() && events[next].t <= t + 1e-9; ++next) {
+      const std::size_t k = events[next].index;
+      if (seen[k] != 0) continue;
+      seen[k] = 1;
+      observed += truth.cells[k] != sim::VoxelState::outside ? 1 : 0;
+    }
+    res.coverage.push_back({t, static_cast<double>(observed) / static_cast<double>(targets)});
+    for (std::size_t i = 0; i < logs.size(); ++i) {
+      const RobotLogs& r = logs[i];
+      res.sent_bytes[i].push_back(step_value(
+          r.link, t + t0, [](const std::vector<double>& x) { return x[1]; }, 0.0));
+      res.received_bytes[i].push_back(step_value(
+          r.link, t + t0, [](const std::vector<double>& x) { return x[2]; }, 0.0));
+      const Eigen::Vector3d first = r.flown.empty()
+                                        ? Eigen::Vector3d::Zero()
+                                        : Eigen::Vector3d(r.flown[0][1], r.flown[0][2], r.flown[0][3]);
+      res.robots[i].path.push_back(step_value(
+          r.flown, t + t0, [](const std::vector<double>& x) { return Eigen::Vector3d(x[1], x[2], x[3]); },
+          first));
+    }
+  }
+  // Per robot: what it did, how late it ran, its bytes.
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    const RobotLogs& r = logs[i];
+    std::vector<double> late;
+    for (const auto& f : r.frames) late.push_back(f[2] - f[1]);
+    res.robots[i].frames = r.frames.size();
+    res.robots[i].keyframes = r.stats.value("keyframes_made", std::size_t{0});
+    const json& e = r.stats.contains("explore") ? r.stats["explore"] : json(nullptr);
+    const std::size_t due = static_cast<std::size_t>(std::floor(o.duration_s * o.frame_rate_hz)) + 1;
+    out.robots.push_back(
+        {{"id", r.id},
+         {"frames_processed", r.frames.size()},
+         {"frames_due", due},
+         {"frame_lateness_s",
+          {{"p50", percentile(late, 0.5)},
+           {"p99", percentile(late, 0.99)},
+           {"max", late.empty() ? 0.0 : *std::max_element(late.begin(), late.end())}}},
+         {"voxels_observed", r.voxels.size()},
+         {"bytes_published", r.stats.value("bytes_published", std::uint64_t{0})},
+         {"peer_bytes_received", r.stats.value("peer_bytes_received", std::uint64_t{0})},
+         {"keyframes_published", r.stats.value("keyframes_published", std::uint64_t{0})},
+         {"link_log_final",
+          r.link.empty() ? json(nullptr)
+                         : json{{"bytes_sent", r.link.back()[1]}, {"bytes_received", r.link.back()[2]}}},
+         {"plans", e.is_object() ? e.value("plans", json(0)) : json(0)},
+         {"plans_late", e.is_object() ? e.value("plans_late", json(0)) : json(0)},
+         {"plan_lateness_s", e.is_object() ? e.value("plan_lateness_s", json(nullptr)) : json(nullptr)},
+         {"distance_flown_m", e.is_object() ? e.value("distance_flown_m", json(0.0)) : json(0.0)},
+         {"min_peer_distance_m",
+          e.is_object() ? e.value("min_peer_distance_m", json(nullptr)) : json(nullptr)},
+         {"cpu_share", r.stats.contains("cpu") ? r.stats["cpu"].value("share", 0.0) : 0.0}});
+  }
+  return out;
+}
+
+/// The mothership's count of bytes received per robot (summary.json; og: its baseline section).
+json mothership_bytes(const std::filesystem::path& run_dir, const std::string& method) {
+  const std::filesystem::path file = run_dir / "mothership" / "summary.json";
+  if (!std::filesystem::exists(file)) return nullptr;
+  const json s = read_json(file);
+  const json& robots = method == "gmm" ? s.value("robots", json::array())
+                                       : s.value("baseline", json::object()).value("robots", json::array());
+  json out = json::object();
+  for (const json& r : robots) out[std::to_string(r.value("robot_id", 0))] = r.value("bytes_received", 0);
+  return out;
+}
+
+/// Prints a line every 10 s while a mission runs: wall time and each robot's frames so far.
+class TrialProgress {
+ public:
+  TrialProgress(std::string name, std::filesystem::path robots_dir, std::size_t robots, double limit_s,
+                bool on)
+      : name_(std::move(name)), dir_(std::move(robots_dir)), robots_(robots), limit_s_(limit_s) {
+    if (on) thread_ = std::thread([this] { run(); });
+  }
+  ~TrialProgress() {
+    {
+      const std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  void run() {
+    const auto t0 = std::chrono::steady_clock::now();
+    std::unique_lock lock(mutex_);
+    while (!wake_.wait_for(lock, std::chrono::seconds(10), [this] { return stop_; })) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::string line = name_ + ": " + std::to_string(static_cast<int>(s)) + " s of at most " +
+                         std::to_string(static_cast<int>(limit_s_)) + " s;";
+      for (std::size_t i = 0; i < robots_; ++i) {
+        json st;
+        try {  // the robot rewrites it atomically once a second; absent before it starts
+          st = json::parse(io::read_file(dir_ / std::to_string(i + 1) / "stats.json"), nullptr, false);
+        } catch (const std::exception&) {
+          st = nullptr;
+        }
+        line += " robot " + std::to_string(i + 1) + ": " +
+                std::to_string(st.is_object() ? st.value("frames", 0) : 0) + " frames";
+      }
+      std::fprintf(stderr, "%s\n", line.c_str());
+    }
+  }
+  std::string name_;
+  std::filesystem::path dir_;
+  std::size_t robots_;
+  double limit_s_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;
+  std::thread thread_;
+};
+
+}  // namespace
+
+int run_explore_dds(const ExploreBenchOptions& options) {
+  std::vector<ExploreRate> rates;
+  try {
+    for (const std::string& m : options.methods) (void)explore::parse_share_method(m);
+    for (const std::string& r : options.rates) rates.push_back(parse_explore_rate(r));
+    if (!(options.time_scale >= 0.01 && options.time_scale <= 10.0))
+      throw std::invalid_argument("--time-scale: must be in [0.01, 10]");
+    if (!(options.margin_s >= 0.0 && options.margin_s <= 3600.0))
+      throw std::invalid_argument("--margin: must be in [0, 3600] s");
+    if (options.domain_id > 232) throw std::invalid_argument("--domain: must be in [0, 232]");
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "speleo-bench explore: " << e.what() << "\n";
+    return 2;
+  }
+  if (options.output.empty()) throw std::invalid_argument("--output is required");
+  mission::RunOptions run_base;
+  run_base.robot_executable =
+      options.robot_executable.empty() ? SPELEO_ROBOT_EXECUTABLE : options.robot_executable.string();
+  run_base.mothership_executable = options.mothership_executable.empty()
+                                       ? SPELEO_MOTHERSHIP_EXECUTABLE
+                                       : options.mothership_executable.string();
+  for (const auto& [flag, exe] :
+       {std::pair<std::string, std::filesystem::path>{"--robot-bin", run_base.robot_executable},
+        {"--mothership-bin", run_base.mothership_executable}}) {
+    if (!std::filesystem::exists(exe)) {
+      std::cerr << "speleo-bench explore: " << flag << ": " << exe.string() << " does not exist\n";
+      return 2;
+    }
+  }
+  const std::filesystem::path output = std::filesystem::absolute(options.output);
+  std::filesystem::create_directories(output / "trials");
+  std::filesystem::create_directories(output / "plots");
+  if (!options.quiet) std::fprintf(stderr, "loading %s and its ground truth...\n", options.world.c_str());
+  const explore::ExplorationWorld world =
+      explore::ExplorationWorld::load(options.world, options.truth_resolution_m);
+
+  json ttc = json::object(), configs = json::array();
+  std::vector<baselines::PlotSeries> means;
+  int failures = 0;
+  const double limit_s = options.duration_s / options.time_scale + options.margin_s;
+  for (const std::string& method : options.methods) {
+    for (const ExploreRate& rate : rates) {
+      std::vector<explore::TrialResult> trials;
+      json trial_list = json::array();
+      for (int k = 0; k < options.trials; ++k) {
+        const std::uint64_t seed = options.seed + static_cast<std::uint64_t>(k);
+        const std::string name = method + "_" + rate.key + "_trial" + std::to_string(k + 1);
+        const std::filesystem::path dir = output / "runs" / name;
+        std::filesystem::remove_all(dir);  // a robot restarted on an old folder would replay its outbox
+        std::filesystem::create_directories(dir);
+        io::write_file_atomic(dir / "mission.yaml",
+                              mission_yaml(options, world, method, rate, seed, "explore-" + name));
+        const mission::MissionOptions m = mission::load_mission(dir / "mission.yaml");
+        mission::RunOptions run = run_base;
+        run.output_dir = dir / "run";
+        std::ostringstream log;
+        run.log = &log;
+        if (!options.quiet)
+          std::fprintf(stderr, "%s: %zu robots exploring %.0f team s (at most %.0f wall s)...\n",
+                       name.c_str(), options.robots, options.duration_s, limit_s);
+        const std::atomic<bool> stop{false};
+        mission::MissionOutcome outcome;
+        {
+          TrialProgress progress(name, run.output_dir / "robots", options.robots, limit_s, !options.quiet);
+          outcome = mission::run_mission(m, run, stop);
+        }
+        io::write_file_atomic(dir / "mission.log", log.str());
+        std::vector<RobotLogs> logs;
+        for (const mission::MissionRobot& r : m.robots)
+          logs.push_back(read_robot(run.output_dir / "robots" / std::to_string(r.id), r.id));
+        Scored scored = score(world.truth, logs, options, run.output_dir);
+        trials.push_back(scored.result);
+        const explore::TrialResult& t = trials.back();
+        const std::string csv = trial_csv_name(method, rate.key, k + 1);
+        io::write_file_atomic(output / "trials" / csv, trial_csv(t));
+        failures += outcome.ok() ? 0 : 1;
+        trial_list.push_back({{"seed", seed},
+                              {"csv", "trials/" + csv},
+                              {"run", "runs/" + name},
+                              {"mission_ok", outcome.ok()},
+                              {"stop_reason", outcome.stop_reason},
+                              {"all_settled", outcome.all_settled},
+                              {"wall_s", outcome.wall_s},
+                              {"team_time_zero_s", scored.t0},
+                              {"final_coverage", t.coverage.back().coverage},
+                              {"time_to_coverage_s", trial_levels_json(t)},
+                              {"mothership_bytes_received", mothership_bytes(run.output_dir, method)},
+                              {"robots", scored.robots}});
+        if (!options.quiet)
+          std::fprintf(stderr, "%s: %.1f%% coverage after %.0f team s; mission %s (%s, %.0f wall s)\n",
+                       name.c_str(), 100.0 * t.coverage.back().coverage, options.duration_s,
+                       outcome.ok() ? "ok" : "FAILED", outcome.stop_reason.c_str(), outcome.wall_s);
+      }
+      const LevelsJson sum = summarise_levels(trials, options.duration_s);
+      ttc[method][rate.key] = sum.levels;
+      configs.push_back(
+          {{"method", method},
+           {"rate", rate.key},
+           {"rate_bytes_per_second",
+            std::isfinite(rate.bytes_per_second) ? json(rate.bytes_per_second) : json("unlimited")},
+           {"trials_reaching_level", sum.reached},
+           {"trials", trial_list}});
+      write_explore_plots(output / "plots", method, rate.key, trials, means);
+    }
+  }
+  write_mean_plot(output / "plots", means);
+  const MachineInfo machine = machine_info();
+  const json summary = {
+      {"benchmark", "speleo-bench explore"},
+      {"mode", "dds"},
+      {"world", options.world},
+      {"robots", options.robots},
+      {"trials", options.trials},
+      {"duration_s", options.duration_s},
+      {"time_scale", options.time_scale},
+      {"margin_s", options.margin_s},
+      {"seed", options.seed},
+      {"planner_budget", options.budget},
+      {"frame_rate_hz", options.frame_rate_hz},
+      {"truth_resolution_m", options.truth_resolution_m},
+      {"domain_id", options.domain_id},
+      {"coverage_targets",
+       world.truth.count(sim::VoxelState::free) + world.truth.count(sim::VoxelState::occupied)},
+      {"scoring",
+       "each robot's own rays (coverage_frames.csv, observed_voxels.csv) against the ground truth, a voxel "
+       "from "
+       "the team time its frame was recorded; team time 0 is the earliest robot's first frame"},
+      {"unreached_counted_as",
+       "a trial that never reaches a level counts at the trial's duration (a lower bound); "
+       "trials_reaching_level says how many did"},
+      {"machine",
+       {{"cpu", machine.cpu},
+        {"cores", machine.cores},
+        {"compiler", machine.compiler},
+        {"date_utc", machine.date_utc}}},
+      {"configurations", configs}};
+  io::write_file_atomic(output / "time_to_coverage.json", ttc.dump(2) + "\n");
+  io::write_file_atomic(output / "summary.json", summary.dump(2) + "\n");
+  std::printf("%s\n", ttc.dump(2).c_str());
+  if (failures > 0) {
+    std::fprintf(stderr, "speleo-bench explore: %d mission(s) failed (see summary.json and runs/)\n",
+                 failures);
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace speleo::bench
