@@ -13,7 +13,8 @@ target_link_libraries(speleo-bench PRIVATE speleo::io speleo::io_pcl speleo::gmm
 # explore --mode dds runs real missions: the robot and mothership executables by their build paths unless
 # --robot-bin / --mothership-bin say otherwise.
 target_compile_definitions(speleo-bench PRIVATE SPELEO_ROBOT_EXECUTABLE="$<TARGET_FILE:speleo-robot>"
-                                                SPELEO_MOTHERSHIP_EXECUTABLE="$<TARGET_FILE:speleo-mothership>")
+                                                SPELEO_MOTHERSHIP_EXECUTABLE="$<TARGET_FILE:speleo-mothership>"
+                                                SPELEO_NETNS_SCRIPT="${PROJECT_SOURCE_DIR}/deploy/netns/speleo-netns.sh")
 add_dependencies(speleo-bench speleo-robot speleo-mothership)
 
 file(GLOB sim_cli_srcs CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/speleo_sim/*.cpp")

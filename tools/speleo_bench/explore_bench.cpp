@@ -72,14 +72,7 @@ nlohmann::json trial_json(const explore::TrialResult& r, std::uint64_t seed, con
 }  // namespace
 
 int run_explore_bench(const ExploreBenchOptions& options) {
-  if (options.mode == "dds") return run_explore_dds(options);
-  if (options.mode == "tc") {
-    std::cerr
-        << "speleo-bench explore: --mode tc (real speleo-robot processes in network namespaces behind "
-           "Linux tc token-bucket filters) is not built yet; use --mode dds (Fast DDS flow controllers) "
-           "or --mode fast\n";
-    return 2;
-  }
+  if (options.mode == "dds" || options.mode == "tc") return run_explore_dds(options);
   if (options.mode != "fast") {
     std::cerr << "speleo-bench explore: --mode must be fast, dds or tc (got '" << options.mode << "')\n";
     return 2;

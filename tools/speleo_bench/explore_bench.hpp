@@ -7,7 +7,8 @@
 /// how many trials reached each level, per-trial collisions, bytes, plans, CPU time), trials/*.csv (the
 /// coverage curve and each robot's bytes sent and received), plots/*.png. `--mode dds` runs each trial as
 /// a real mission of speleo-robot processes and a mothership over Fast DDS on this machine, scored from
-/// what the robots record (explore_dds.hpp). `--mode tc` is not built yet (exit 2).
+/// what the robots record (explore_dds.hpp); `--mode tc` the same with every process in its own network
+/// namespace and each robot's link shaped by Linux tc tbf instead of a flow controller (root needed).
 
 #include <cstdint>
 #include <filesystem>
@@ -36,6 +37,10 @@ struct ExploreBenchOptions {
   double margin_s = 60.0;         ///< wall seconds a trial may run beyond duration / time_scale
   std::filesystem::path robot_executable;       ///< empty: the build's speleo-robot
   std::filesystem::path mothership_executable;  ///< empty: the build's speleo-mothership
+  // --mode tc (as dds, each process in its own network namespace, links shaped by tc tbf)
+  std::string netns_prefix = "splexp";     ///< namespaces PREFIX-br, PREFIX-robot<ID>, PREFIX-mothership
+  std::string netns_subnet = "10.77.200";  ///< bridge at SUBNET.1, robot i at SUBNET.(10 + i), mothership .20
+  std::filesystem::path netns_script;      ///< empty: the source tree's deploy/netns/speleo-netns.sh
 };
 
 /// Runs the sweep; returns the process exit code (2: bad option or a mode this command does not run).

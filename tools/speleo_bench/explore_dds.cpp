@@ -1,15 +1,19 @@
 #include "explore_dds.hpp"
 
+#include <sys/wait.h>
+
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -27,6 +31,9 @@
 #ifndef SPELEO_ROBOT_EXECUTABLE
 #define SPELEO_ROBOT_EXECUTABLE "speleo-robot"
 #endif
+#ifndef SPELEO_NETNS_SCRIPT
+#define SPELEO_NETNS_SCRIPT "deploy/netns/speleo-netns.sh"
+#endif
 #ifndef SPELEO_MOTHERSHIP_EXECUTABLE
 #define SPELEO_MOTHERSHIP_EXECUTABLE "speleo-mothership"
 #endif
@@ -35,6 +42,58 @@ namespace speleo::bench {
 namespace {
 
 using nlohmann::json;
+
+/// --mode tc: the share of the tbf rate given to each robot's map flow controller.
+constexpr double kTcMapShare = 0.8;
+
+/// --mode tc: one network namespace per process (deploy/netns/speleo-netns.sh), each robot's link shaped by
+/// tc tbf at the rate in both directions, discovery through a Fast DDS discovery server in the bridge's.
+struct TcLab {
+  std::filesystem::path script;
+  std::string prefix, subnet;
+};
+
+/// Runs @p argv (each argument single-quoted for the shell), its output appended to @p log; the exit code.
+int run_logged(const std::vector<std::string>& argv, const std::filesystem::path& log) {
+  std::string command;
+  for (const std::string& a : argv) {
+    std::string q = "'";
+    for (char c : a) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    command += q + "' ";
+  }
+  command += ">> '" + log.string() + "' 2>&1";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+}
+
+/// speleo-netns.sh up for one trial, down when it goes out of scope.
+class TcNetwork {
+ public:
+  TcNetwork(const TcLab& lab, std::size_t robots, const ExploreRate& rate, const std::filesystem::path& log)
+      : lab_(lab), log_(log) {
+    std::vector<std::string> argv = {lab.script.string(), "up", lab.prefix, lab.subnet};
+    std::string shaped;  // ":<kbit/s>kbit", the host spec's RATE; none for unlimited
+    if (std::isfinite(rate.bytes_per_second)) {
+      shaped += ':';
+      shaped += std::to_string(std::max(1L, std::lround(rate.bytes_per_second * 8.0 / 1000.0)));
+      shaped += "kbit";
+    }
+    for (std::size_t i = 0; i < robots; ++i)
+      argv.push_back("robot" + std::to_string(i + 1) + ":" + std::to_string(11 + i) + shaped);
+    argv.push_back("mothership:20");
+    if (run_logged(argv, log_) != 0) {
+      (void)run_logged({lab.script.string(), "down", lab.prefix}, log_);
+      throw std::runtime_error("speleo-netns.sh up failed (see " + log_.string() + ")");
+    }
+  }
+  ~TcNetwork() { (void)run_logged({lab_.script.string(), "down", lab_.prefix}, log_); }
+  TcNetwork(const TcNetwork&) = delete;
+  TcNetwork& operator=(const TcNetwork&) = delete;
+
+ private:
+  TcLab lab_;
+  std::filesystem::path log_;
+};
 
 /// Robot i's start as the fast mode places it (exploration_team.cpp): x y z yaw in the world (= mission)
 /// frame.
@@ -49,7 +108,7 @@ std::array<double, 4> start_of(const explore::ExplorationWorld& w, std::size_t r
 
 std::string mission_yaml(const ExploreBenchOptions& o, const explore::ExplorationWorld& w,
                          const std::string& method, const ExploreRate& rate, std::uint64_t seed,
-                         const std::string& name) {
+                         const std::string& name, const TcLab* tc) {
   std::ostringstream y;
   y.precision(17);
   y << "# written by speleo-bench explore --mode dds (tools/speleo_bench/explore_dds.hpp)\n"
@@ -57,10 +116,23 @@ std::string mission_yaml(const ExploreBenchOptions& o, const explore::Exploratio
     << "duration_s: " << o.duration_s / o.time_scale + o.margin_s << "\n"
     << "stop_when_settled: true\nstop_timeout_s: 10\n"
     << "world: \"" << o.world << "\"\n"
-    << "dds: {domain_id: " << o.domain_id << ", transport: udp}\n";
+    << "dds: {domain_id: " << o.domain_id << ", transport: udp";
+  if (tc != nullptr) {  // every process in its namespace; the links shaped by tc, no flow controller
+    y << ", discovery: {server: \"" << tc->subnet << ".1:11811\", server_id: 0}}\nhosts:\n"
+      << "  discovery: {address: " << tc->subnet << ".1, netns: " << tc->prefix << "-br}\n"
+      << "  mothership: {address: " << tc->subnet << ".20, netns: " << tc->prefix << "-mothership}\n";
+    for (std::size_t i = 0; i < o.robots; ++i)
+      y << "  robot" << i + 1 << ": {address: " << tc->subnet << "." << 11 + i << ", netns: " << tc->prefix
+        << "-robot" << i + 1 << "}\n";
+  } else {
+    y << "}\n";
+  }
   if (std::isfinite(rate.bytes_per_second)) {
+    // tc: the map traffic paced below the tbf (kTcMapShare of it), as the multi-host chain mission does:
+    // odometry, status, trajectories, heartbeats and acknowledgements share the link outside the controller.
+    const double share = tc != nullptr ? kTcMapShare : 1.0;
     const auto per_100ms =
-        static_cast<std::uint32_t>(std::max(64.0, std::round(rate.bytes_per_second / 10.0)));
+        static_cast<std::uint32_t>(std::max(64.0, std::round(share * rate.bytes_per_second / 10.0)));
     y << "link_budget: {bytes_per_period: " << per_100ms << ", period_ms: 100}\n";
   }
   explore::CoverageLogOptions log;
@@ -341,7 +413,26 @@ class TrialProgress {
 
 int run_explore_dds(const ExploreBenchOptions& options) {
   std::vector<ExploreRate> rates;
+  std::optional<TcLab> tc;
   try {
+    if (options.mode == "tc") {
+      tc = TcLab{
+          options.netns_script.empty() ? std::filesystem::path(SPELEO_NETNS_SCRIPT) : options.netns_script,
+          options.netns_prefix, options.netns_subnet};
+      bool prefix_ok = !tc->prefix.empty() && tc->prefix.size() <= 8;
+      for (char c : tc->prefix) prefix_ok = prefix_ok && ((c >= 'a' && c <= 'z') || (c >= '0' && c <= '9'));
+      if (!prefix_ok) throw std::invalid_argument("--netns-prefix: 1-8 lower-case letters or digits");
+      int octets = 0;
+      std::stringstream parts(tc->subnet);
+      for (std::string octet; std::getline(parts, octet, '.'); ++octets) {
+        if (octet.empty() || octet.size() > 3 || octet.find_first_not_of("0123456789") != std::string::npos ||
+            std::stoi(octet) > 255)
+          octets = 99;
+      }
+      if (octets != 3 || tc->subnet.back() == '.')
+        throw std::invalid_argument("--netns-subnet: three octets, e.g. 10.77.171");
+      if (options.robots > 9) throw std::invalid_argument("--robots: at most 9 in --mode tc");
+    }
     for (const std::string& m : options.methods) (void)explore::parse_share_method(m);
     for (const std::string& r : options.rates) rates.push_back(parse_explore_rate(r));
     if (!(options.time_scale >= 0.01 && options.time_scale <= 10.0))
@@ -368,6 +459,14 @@ int run_explore_dds(const ExploreBenchOptions& options) {
       return 2;
     }
   }
+  if (tc) {  // namespaces and tc need root (CAP_NET_ADMIN): say so before any trial
+    const int check = run_logged({tc->script.string(), "check"}, "/dev/null");
+    if (check != 0) {
+      std::cerr << "speleo-bench explore: --mode tc: " << tc->script.string() << " check failed (exit "
+                << check << "): network namespaces and tc need root / CAP_NET_ADMIN here\n";
+      return check == 77 ? 77 : 2;
+    }
+  }
   const std::filesystem::path output = std::filesystem::absolute(options.output);
   std::filesystem::create_directories(output / "trials");
   std::filesystem::create_directories(output / "plots");
@@ -389,8 +488,8 @@ int run_explore_dds(const ExploreBenchOptions& options) {
         const std::filesystem::path dir = output / "runs" / name;
         std::filesystem::remove_all(dir);  // a robot restarted on an old folder would replay its outbox
         std::filesystem::create_directories(dir);
-        io::write_file_atomic(dir / "mission.yaml",
-                              mission_yaml(options, world, method, rate, seed, "explore-" + name));
+        io::write_file_atomic(dir / "mission.yaml", mission_yaml(options, world, method, rate, seed,
+                                                                 "explore-" + name, tc ? &*tc : nullptr));
         const mission::MissionOptions m = mission::load_mission(dir / "mission.yaml");
         mission::RunOptions run = run_base;
         run.output_dir = dir / "run";
@@ -402,6 +501,8 @@ int run_explore_dds(const ExploreBenchOptions& options) {
         const std::atomic<bool> stop{false};
         mission::MissionOutcome outcome;
         {
+          std::optional<TcNetwork> network;
+          if (tc) network.emplace(*tc, options.robots, rate, dir / "netns.log");
           TrialProgress progress(name, run.output_dir / "robots", options.robots, limit_s, !options.quiet);
           outcome = mission::run_mission(m, run, stop);
         }
@@ -448,7 +549,12 @@ int run_explore_dds(const ExploreBenchOptions& options) {
   const MachineInfo machine = machine_info();
   const json summary = {
       {"benchmark", "speleo-bench explore"},
-      {"mode", "dds"},
+      {"mode", options.mode},
+      {"link", tc ? json{{"enforced_by",
+                          "tc tbf on each robot's veth, both directions (deploy/netns/speleo-netns.sh)"},
+                         {"netns_prefix", tc->prefix},
+                         {"subnet", tc->subnet}}
+                  : json{{"enforced_by", "each robot's Fast DDS flow controller (link_budget)"}}},
       {"world", options.world},
       {"robots", options.robots},
       {"trials", options.trials},

@@ -1,8 +1,8 @@
 #pragma once
 /// @file explore_dds.hpp
-/// @brief `speleo-bench explore --mode dds` (issue 8, item 5): every trial a real exploring mission on this
-/// machine (deploy/mission's run_mission: one speleo-robot process per robot and a speleo-mothership, over
-/// Fast DDS on UDP loopback), scored against the same ground truth as `--mode fast`.
+/// @brief `speleo-bench explore --mode dds | tc` (issue 8, item 5): every trial a real exploring mission on
+/// this machine (deploy/mission's run_mission: one speleo-robot process per robot and a speleo-mothership,
+/// over Fast DDS on UDP loopback), scored against the same ground truth as `--mode fast`.
 ///
 /// A trial (method m, rate r, trial k): DIR/runs/<m>_<r>_trial<k>/mission.yaml is written and run
 /// (output in .../run/): world --world; robot i (id i + 1, planner priority i, planner seed (seed + k) x 100
@@ -24,6 +24,14 @@
 /// (the fast mode's definition, team_coverage.hpp). Bytes per robot at each second from its link log;
 /// position from its flown.csv. Lateness (recorded, not hidden): per robot, frames processed of those due,
 /// frame lateness (done - due: p50, p99, max), the planner's plan_lateness_s and plans_late from stats.json.
+///
+/// `--mode tc`: the same trial with every process in its own network namespace (deploy/netns/speleo-netns.sh
+/// up PREFIX SUBNET robot<ID>:<10 + ID>:<rate>kbit ... mothership:20 before the trial, down after it; root or
+/// CAP_NET_ADMIN needed, else exit 77 before any trial): each robot's veth shaped by tc tbf at the rate in
+/// both directions (none for unlimited), discovery through a Fast DDS discovery server in the bridge's
+/// namespace, and each robot's map traffic under a flow controller at kTcMapShare (0.8) of the rate, as the
+/// multi-host chain mission does (without it, Fast DDS's unpaced bursts into the tbf lost keyframes and the
+/// peers' odometry leases: two 25 s runs delivered 16-28 kB of 57-73 kB).
 ///
 /// Writes what --mode fast writes (time_to_coverage.json, summary.json, trials/*.csv, plots/*.png) plus
 /// runs/ (each mission's own outputs). Exit 1 when a mission failed (its trial is still scored and marked).

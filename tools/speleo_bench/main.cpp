@@ -70,7 +70,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 10000));
   explore_cmd->add_option("--duration", explore.duration_s, "seconds per trial")->check(CLI::Range(1.0, 1e5));
   explore_cmd
-      ->add_option("--mode", explore.mode, "fast (discrete events, no DDS) or dds (real robot processes)")
+      ->add_option("--mode", explore.mode,
+                   "fast (discrete events, no DDS), dds (real robots, flow controllers) or tc (real robots, "
+                   "netns + tc tbf)")
       ->check(CLI::IsMember({"fast", "dds", "tc"}));
   explore_cmd->add_option("--domain", explore.domain_id, "dds: DDS domain of the trials' missions")
       ->check(CLI::Range(0, 232));
@@ -81,6 +83,10 @@ int main(int argc, char** argv) {
   explore_cmd->add_option("--robot-bin", explore.robot_executable, "dds: speleo-robot executable");
   explore_cmd->add_option("--mothership-bin", explore.mothership_executable,
                           "dds: speleo-mothership executable");
+  explore_cmd->add_option("--netns-prefix", explore.netns_prefix,
+                          "tc: network namespace prefix (1-8 a-z0-9)");
+  explore_cmd->add_option("--netns-subnet", explore.netns_subnet, "tc: the namespaces' /24, three octets");
+  explore_cmd->add_option("--netns-script", explore.netns_script, "tc: deploy/netns/speleo-netns.sh");
   explore_cmd->add_option("--seed", explore.seed, "trial k uses seed + k");
   explore_cmd->add_option("--world", explore.world, "world spec (procedural:..., .world, mesh)");
   explore_cmd->add_option("--budget", explore.budget, "MCTS iterations per planning cycle")

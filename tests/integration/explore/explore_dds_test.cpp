@@ -1,7 +1,9 @@
 /// @file explore_dds_test.cpp
-/// @brief `speleo-bench explore --mode dds` end to end (issue 8 item 5; label explore, domains 181-182): one
+/// @brief `speleo-bench explore --mode dds` end to end (issue 8 item 5; label explore, domains 181-183): one
 /// trial of two real exploring speleo-robot processes and a speleo-mothership over Fast DDS, GMM at 0.25
-/// Mbit/s per robot and OG without a limit, each checked against oracles computed here, not by the bench:
+/// Mbit/s per robot and OG without a limit (and, with --mode tc where network namespaces can be made, GMM
+/// behind 0.25 Mbit/s tc tbf links; domain 183, namespaces spl171-*), each checked against oracles computed
+/// here, not by the bench:
 /// - the ground truth built here (same world, same resolution) has the lattice the robots recorded on;
 /// - the team's coverage curve recomputed from the robots' own logs (coverage_frames.csv,
 ///   observed_voxels.csv: a voxel from the team time its frame was recorded, not before the time the frame
@@ -69,36 +71,35 @@ double reach(const std::vector<std::pair<double, double>>& curve, double level) 
 
 /// Runs one trial of @p method at @p rate for @p duration team seconds and checks it (see the file comment).
 void check_one_trial(const std::string& method, const std::string& rate, double duration,
-                     const std::string& domain) {
+                     const std::string& domain, const std::vector<std::string>& mode = {"--mode", "dds"}) {
   ScratchDir dir;
-  const auto r = run_command({(binary_dir() / "tools" / "speleo-bench").string(),
-                              "explore",
-                              "--mode",
-                              "dds",
-                              "--robots",
-                              "2",
-                              "--method",
-                              method,
-                              "--rate",
-                              rate,
-                              "--trials",
-                              "1",
-                              "--duration",
-                              std::to_string(duration),
-                              "--domain",
-                              domain,
-                              "--budget",
-                              "20",
-                              "--margin",
-                              "45",
-                              "--world",
-                              kWorld,
-                              "--truth-resolution",
-                              std::to_string(kTruthResolution),
-                              "--output",
-                              dir.path().string(),
-                              "--quiet"},
-                             170);
+  std::vector<std::string> argv = {(binary_dir() / "tools" / "speleo-bench").string(),
+                                   "explore",
+                                   "--robots",
+                                   "2",
+                                   "--method",
+                                   method,
+                                   "--rate",
+                                   rate,
+                                   "--trials",
+                                   "1",
+                                   "--duration",
+                                   std::to_string(duration),
+                                   "--domain",
+                                   domain,
+                                   "--budget",
+                                   "20",
+                                   "--margin",
+                                   "45",
+                                   "--world",
+                                   kWorld,
+                                   "--truth-resolution",
+                                   std::to_string(kTruthResolution),
+                                   "--output",
+                                   dir.path().string(),
+                                   "--quiet"};
+  argv.insert(argv.end(), mode.begin(), mode.end());
+  const auto r = run_command(argv, 170);
   ASSERT_EQ(r.exit_code, 0) << r.output;
 
   // time_to_coverage.json: {"<method>": {"<rate>": {"25": {"mean", "ci95"}, ...}}}
@@ -108,7 +109,7 @@ void check_one_trial(const std::string& method, const std::string& rate, double 
   const json& levels = ttc[method][rate];
   ASSERT_EQ(levels.size(), 4u);
   const json summary = json::parse(read_file(dir / "summary.json"));
-  EXPECT_EQ(summary["mode"], "dds");
+  EXPECT_EQ(summary["mode"], mode.at(1));
   const json& trial = summary["configurations"][0]["trials"][0];
   EXPECT_TRUE(trial["mission_ok"].get<bool>()) << trial.dump(2);
   EXPECT_EQ(trial["stop_reason"], "settled") << trial.dump(2);
@@ -248,6 +249,16 @@ TEST(ExploreDds, OneGmmTrialOfRealRobotsAtAQuarterMegabitIsScoredFromTheirOwnRay
 // so that the trial settles soon after its duration (at 0.25 Mbit/s the change sets queue for a minute).
 TEST(ExploreDds, OneOgTrialOfRealRobotsWithoutALinkLimitIsScoredFromTheirOwnRays) {
   check_one_trial("og", "unlimited", 20.0, "182");
+}
+
+// --mode tc: each process in its own network namespace (prefix spl171), each robot's link a 250 kbit/s tc tbf
+// (its map traffic under a flow controller at 0.8 of that). Needs root / CAP_NET_ADMIN, else skipped.
+TEST(ExploreDds, OneGmmTrialBehindTcTokenBucketFiltersIsScoredFromTheirOwnRays) {
+  const auto check =
+      run_command({(source_dir() / "deploy" / "netns" / "speleo-netns.sh").string(), "check"}, 30);
+  if (check.exit_code != 0) GTEST_SKIP() << "no network namespaces here: " << check.output;
+  check_one_trial("gmm", "0.25", 25.0, "183",
+                  {"--mode", "tc", "--netns-prefix", "spl171", "--netns-subnet", "10.77.171"});
 }
 
 }  // namespace

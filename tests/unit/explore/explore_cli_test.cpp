@@ -128,11 +128,16 @@ TEST(ExploreCli, WritesTimeToCoverageInTheIssuesShape) {
   }
 }
 
-TEST(ExploreCli, TcModeIsNotBuiltAndDdsModeRefusesABadMethodBeforeStarting) {
+TEST(ExploreCli, DdsAndTcModesRefuseBadOptionsBeforeStartingAnything) {
   ScratchDir dir;
-  const auto tc = run_command({bench(), "explore", "--mode", "tc", "--output", dir.path().string()});
+  const auto tc = run_command(
+      {bench(), "explore", "--mode", "tc", "--netns-prefix", "Bad-Prefix", "--output", dir.path().string()});
   EXPECT_EQ(tc.exit_code, 2) << tc.output;
-  EXPECT_NE(tc.output.find("not built"), std::string::npos) << tc.output;
+  EXPECT_NE(tc.output.find("--netns-prefix"), std::string::npos) << tc.output;
+  const auto subnet = run_command(
+      {bench(), "explore", "--mode", "tc", "--netns-subnet", "10.77", "--output", dir.path().string()});
+  EXPECT_EQ(subnet.exit_code, 2) << subnet.output;
+  EXPECT_NE(subnet.output.find("--netns-subnet"), std::string::npos) << subnet.output;
   const auto dds =
       run_command({bench(), "explore", "--mode", "dds", "--method", "om", "--output", dir.path().string()});
   EXPECT_EQ(dds.exit_code, 2) << dds.output;
