@@ -111,7 +111,7 @@ std::string mission_yaml(const ExploreBenchOptions& o, const explore::Exploratio
                          const std::string& name, const TcLab* tc) {
   std::ostringstream y;
   y.precision(17);
-  y << "# written by speleo-bench explore --mode dds (tools/speleo_bench/explore_dds.hpp)\n"
+  y << "# written by speleo-bench explore --mode " << o.mode << " (tools/speleo_bench/explore_dds.hpp)\n"
     << "mission: " << name << "\n"
     << "duration_s: " << o.duration_s / o.time_scale + o.margin_s << "\n"
     << "stop_when_settled: true\nstop_timeout_s: 10\n"
