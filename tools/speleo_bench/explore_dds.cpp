@@ -476,7 +476,7 @@ int run_explore_dds(const ExploreBenchOptions& options) {
 
   json ttc = json::object(), configs = json::array();
   std::vector<baselines::PlotSeries> means;
-  int failures = 0;
+  int failures = 0, unscored = 0;  // missions that failed; trials left out of the statistics
   const double limit_s = options.duration_s / options.time_scale + options.margin_s;
   for (const std::string& method : options.methods) {
     for (const ExploreRate& rate : rates) {
@@ -507,16 +507,37 @@ int run_explore_dds(const ExploreBenchOptions& options) {
           outcome = mission::run_mission(m, run, stop);
         }
         io::write_file_atomic(dir / "mission.log", log.str());
-        std::vector<RobotLogs> logs;
-        for (const mission::MissionRobot& r : m.robots)
-          logs.push_back(read_robot(run.output_dir / "robots" / std::to_string(r.id), r.id));
-        Scored scored = score(world.truth, logs, options, run.output_dir);
+        failures += outcome.ok() ? 0 : 1;
+        std::optional<Scored> scoring;
+        std::string problem;
+        try {  // a robot that was killed leaves no logs: this trial is left out, the sweep goes on
+          std::vector<RobotLogs> logs;
+          for (const mission::MissionRobot& r : m.robots)
+            logs.push_back(read_robot(run.output_dir / "robots" / std::to_string(r.id), r.id));
+          scoring = score(world.truth, logs, options, run.output_dir);
+        } catch (const std::exception& e) {
+          problem = e.what();
+        }
+        if (!scoring) {
+          ++unscored;
+          trial_list.push_back({{"seed", seed},
+                                {"run", "runs/" + name},
+                                {"mission_ok", outcome.ok()},
+                                {"stop_reason", outcome.stop_reason},
+                                {"wall_s", outcome.wall_s},
+                                {"scored", false},
+                                {"problem", problem}});
+          std::fprintf(stderr, "%s: not scored (left out of the statistics): %s\n", name.c_str(),
+                       problem.c_str());
+          continue;
+        }
+        const Scored& scored = *scoring;
         trials.push_back(scored.result);
         const explore::TrialResult& t = trials.back();
         const std::string csv = trial_csv_name(method, rate.key, k + 1);
         io::write_file_atomic(output / "trials" / csv, trial_csv(t));
-        failures += outcome.ok() ? 0 : 1;
         trial_list.push_back({{"seed", seed},
+                              {"scored", true},
                               {"csv", "trials/" + csv},
                               {"run", "runs/" + name},
                               {"mission_ok", outcome.ok()},
@@ -533,6 +554,11 @@ int run_explore_dds(const ExploreBenchOptions& options) {
                        name.c_str(), 100.0 * t.coverage.back().coverage, options.duration_s,
                        outcome.ok() ? "ok" : "FAILED", outcome.stop_reason.c_str(), outcome.wall_s);
       }
+      if (trials.empty()) {  // no trial of this configuration could be scored
+        ttc[method][rate.key] = nullptr;
+        configs.push_back({{"method", method}, {"rate", rate.key}, {"trials", trial_list}});
+        continue;
+      }
       const LevelsJson sum = summarise_levels(trials, options.duration_s);
       ttc[method][rate.key] = sum.levels;
       configs.push_back(
@@ -545,7 +571,7 @@ int run_explore_dds(const ExploreBenchOptions& options) {
       write_explore_plots(output / "plots", method, rate.key, trials, means);
     }
   }
-  write_mean_plot(output / "plots", means);
+  if (!means.empty()) write_mean_plot(output / "plots", means);
   const MachineInfo machine = machine_info();
   const json summary = {
       {"benchmark", "speleo-bench explore"},
@@ -584,6 +610,9 @@ int run_explore_dds(const ExploreBenchOptions& options) {
   io::write_file_atomic(output / "time_to_coverage.json", ttc.dump(2) + "\n");
   io::write_file_atomic(output / "summary.json", summary.dump(2) + "\n");
   std::printf("%s\n", ttc.dump(2).c_str());
+  if (unscored > 0)
+    std::fprintf(stderr, "speleo-bench explore: %d trial(s) could not be scored (summary.json: problem)\n",
+                 unscored);
   if (failures > 0) {
     std::fprintf(stderr, "speleo-bench explore: %d mission(s) failed (see summary.json and runs/)\n",
                  failures);

@@ -1,9 +1,9 @@
 /// @file explore_dds_test.cpp
-/// @brief `speleo-bench explore --mode dds` end to end (issue 8 item 5; label explore, domains 181-183): one
+/// @brief `speleo-bench explore --mode dds` end to end (issue 8 item 5; label explore, domains 181-184): one
 /// trial of two real exploring speleo-robot processes and a speleo-mothership over Fast DDS, GMM at 0.25
 /// Mbit/s per robot and OG without a limit (and, with --mode tc where network namespaces can be made, GMM
-/// behind 0.25 Mbit/s tc tbf links; domain 183, namespaces spl171-*), each checked against oracles computed
-/// here, not by the bench:
+/// behind 0.25 Mbit/s tc tbf links: domain 183, namespaces spl171-*), each checked against oracles computed
+/// here, not by the bench (and domain 184: trials that cannot be scored are left out and reported):
 /// - the ground truth built here (same world, same resolution) has the lattice the robots recorded on;
 /// - the team's coverage curve recomputed from the robots' own logs (coverage_frames.csv,
 ///   observed_voxels.csv: a voxel from the team time its frame was recorded, not before the time the frame
@@ -259,6 +259,58 @@ TEST(ExploreDds, OneGmmTrialBehindTcTokenBucketFiltersIsScoredFromTheirOwnRays) 
   if (check.exit_code != 0) GTEST_SKIP() << "no network namespaces here: " << check.output;
   check_one_trial("gmm", "0.25", 25.0, "183",
                   {"--mode", "tc", "--netns-prefix", "spl171", "--netns-subnet", "10.77.171"});
+}
+
+}  // namespace
+}  // namespace speleo::test
+
+namespace speleo::test {
+namespace {
+
+// A trial whose robots leave nothing to score (here: a "robot" that exits at once) is left out of the
+// statistics, named in summary.json with its problem, and the sweep goes on and exits 1.
+TEST(ExploreDds, TrialsWhoseRobotsLeftNoLogsAreLeftOutAndTheSweepSaysSo) {
+  ScratchDir dir;
+  const auto r = run_command({(binary_dir() / "tools" / "speleo-bench").string(),
+                              "explore",
+                              "--mode",
+                              "dds",
+                              "--robots",
+                              "2",
+                              "--method",
+                              "gmm",
+                              "--rate",
+                              "0.25",
+                              "--trials",
+                              "2",
+                              "--duration",
+                              "5",
+                              "--domain",
+                              "184",
+                              "--margin",
+                              "10",
+                              "--world",
+                              kWorld,
+                              "--truth-resolution",
+                              std::to_string(kTruthResolution),
+                              "--robot-bin",
+                              "/bin/true",
+                              "--output",
+                              dir.path().string(),
+                              "--quiet"},
+                             120);
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("2 trial(s) could not be scored"), std::string::npos) << r.output;
+  const json ttc = json::parse(read_file(dir / "time_to_coverage.json"));
+  EXPECT_TRUE(ttc["gmm"]["0.25"].is_null()) << ttc.dump(2);
+  const json summary = json::parse(read_file(dir / "summary.json"));
+  const json& trials = summary["configurations"][0]["trials"];
+  ASSERT_EQ(trials.size(), 2u);
+  for (const json& t : trials) {
+    EXPECT_FALSE(t["scored"].get<bool>());
+    EXPECT_FALSE(t["mission_ok"].get<bool>());
+    EXPECT_NE(t["problem"].get<std::string>().find("stats.json"), std::string::npos) << t.dump(2);
+  }
 }
 
 }  // namespace
