@@ -34,7 +34,9 @@
 /// peers' odometry leases: two 25 s runs delivered 16-28 kB of 57-73 kB).
 ///
 /// Writes what --mode fast writes (time_to_coverage.json, summary.json, trials/*.csv, plots/*.png) plus
-/// runs/ (each mission's own outputs). Exit 1 when a mission failed (its trial is still scored and marked).
+/// runs/ (each mission's own outputs). Exit 1 when a mission failed: its trial is still scored and marked
+/// (mission_ok false) when its robots left their logs, else left out of the statistics (scored false, with
+/// the problem).
 
 #include "explore_bench.hpp"
 
