@@ -1,5 +1,6 @@
 #include "explore_dds.hpp"
 
+#include <signal.h>
 #include <sys/wait.h>
 
 #include <algorithm>
@@ -42,6 +43,13 @@ namespace speleo::bench {
 namespace {
 
 using nlohmann::json;
+
+/// SIGINT / SIGTERM: the running mission is stopped (its processes told to stop, as speleo-mission does) and
+/// no further trial starts; what was scored is written.
+std::atomic<bool> g_stop{false};
+void on_stop_signal(int) {
+  g_stop = true;
+}
 
 /// --mode tc: the share of the tbf rate given to each robot's map flow controller.
 constexpr double kTcMapShare = 0.8;
@@ -474,6 +482,10 @@ int run_explore_dds(const ExploreBenchOptions& options) {
   const explore::ExplorationWorld world =
       explore::ExplorationWorld::load(options.world, options.truth_resolution_m);
 
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
   json ttc = json::object(), configs = json::array();
   std::vector<baselines::PlotSeries> means;
   int failures = 0, unscored = 0;  // missions that failed; trials left out of the statistics
@@ -482,7 +494,7 @@ int run_explore_dds(const ExploreBenchOptions& options) {
     for (const ExploreRate& rate : rates) {
       std::vector<explore::TrialResult> trials;
       json trial_list = json::array();
-      for (int k = 0; k < options.trials; ++k) {
+      for (int k = 0; k < options.trials && !g_stop; ++k) {
         const std::uint64_t seed = options.seed + static_cast<std::uint64_t>(k);
         const std::string name = method + "_" + rate.key + "_trial" + std::to_string(k + 1);
         const std::filesystem::path dir = output / "runs" / name;
@@ -498,13 +510,12 @@ int run_explore_dds(const ExploreBenchOptions& options) {
         if (!options.quiet)
           std::fprintf(stderr, "%s: %zu robots exploring %.0f team s (at most %.0f wall s)...\n",
                        name.c_str(), options.robots, options.duration_s, limit_s);
-        const std::atomic<bool> stop{false};
         mission::MissionOutcome outcome;
         {
           std::optional<TcNetwork> network;
           if (tc) network.emplace(*tc, options.robots, rate, dir / "netns.log");
           TrialProgress progress(name, run.output_dir / "robots", options.robots, limit_s, !options.quiet);
-          outcome = mission::run_mission(m, run, stop);
+          outcome = mission::run_mission(m, run, g_stop);
         }
         io::write_file_atomic(dir / "mission.log", log.str());
         failures += outcome.ok() ? 0 : 1;
@@ -610,6 +621,11 @@ int run_explore_dds(const ExploreBenchOptions& options) {
   io::write_file_atomic(output / "time_to_coverage.json", ttc.dump(2) + "\n");
   io::write_file_atomic(output / "summary.json", summary.dump(2) + "\n");
   std::printf("%s\n", ttc.dump(2).c_str());
+  if (g_stop) {
+    std::fprintf(stderr, "speleo-bench explore: interrupted; the trials run so far are in %s\n",
+                 output.string().c_str());
+    return 130;
+  }
   if (unscored > 0)
     std::fprintf(stderr, "speleo-bench explore: %d trial(s) could not be scored (summary.json: problem)\n",
                  unscored);

@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -52,14 +53,20 @@ struct Child {
   }
 };
 
-[[nodiscard]] Child start(const std::vector<std::string>& argv, const std::filesystem::path& log) {
+/// @p on_launcher_death: the signal the child gets when the launcher dies without stopping it (killed: a
+/// SIGKILL'd launcher would otherwise leave its robots and mothership running on their DDS domain).
+[[nodiscard]] Child start(const std::vector<std::string>& argv, const std::filesystem::path& log,
+                          int on_launcher_death = SIGTERM) {
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   Child c;
+  const pid_t launcher = getpid();
   c.pid = fork();
   if (c.pid < 0) throw std::runtime_error("fork failed for " + argv[0]);
   if (c.pid == 0) {
+    prctl(PR_SET_PDEATHSIG, on_launcher_death);  // kept across execv (and ip netns exec's own exec)
+    if (getppid() != launcher) _exit(127);       // the launcher died before the line above
     const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       dup2(fd, STDOUT_FILENO);
@@ -152,7 +159,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   // The discovery server of a multi-host mission: started first, stopped last.
   Child discovery;
   if (mission.hosts.count("discovery")) {
-    discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log");
+    discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log", SIGINT);
     out << "  discovery server started (pid " << discovery.pid << ") on " << *mission.network.discovery_server
         << std::endl;
   }
