@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -52,14 +53,20 @@ struct Child {
   }
 };
 
-[[nodiscard]] Child start(const std::vector<std::string>& argv, const std::filesystem::path& log) {
+/// @p on_launcher_death: the signal the child gets when the launcher dies without stopping it (killed: a
+/// SIGKILL'd launcher would otherwise leave its robots and mothership running on their DDS domain).
+[[nodiscard]] Child start(const std::vector<std::string>& argv, const std::filesystem::path& log,
+                          int on_launcher_death = SIGTERM) {
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
   Child c;
+  const pid_t launcher = getpid();
   c.pid = fork();
   if (c.pid < 0) throw std::runtime_error("fork failed for " + argv[0]);
   if (c.pid == 0) {
+    prctl(PR_SET_PDEATHSIG, on_launcher_death);  // kept across execv (and ip netns exec's own exec)
+    if (getppid() != launcher) _exit(127);       // the launcher died before the line above
     const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       dup2(fd, STDOUT_FILENO);
@@ -145,6 +152,7 @@ bool MissionOutcome::ok() const {
 
 MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& run,
                            const std::atomic<bool>& stop) {
+  std::ostream& out = run.log != nullptr ? *run.log : std::cout;
   MissionOptions mission = mission_in;
   if (run.domain_id) mission.domain_id = *run.domain_id;
   if (run.transport) mission.transport = *run.transport;
@@ -172,9 +180,9 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   // The discovery server of a multi-host mission: started first, stopped last.
   Child discovery;
   if (mission.hosts.count("discovery")) {
-    discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log");
-    std::cout << "  discovery server started (pid " << discovery.pid << ") on "
-              << *mission.network.discovery_server << std::endl;
+    discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log", SIGINT);
+    out << "  discovery server started (pid " << discovery.pid << ") on " << *mission.network.discovery_server
+        << std::endl;
   }
   // The mothership (issue 5): started before the robots, stopped after them (SIGTERM: a final export).
   Child mothership;
@@ -186,8 +194,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
         start(in_host(mission, "mothership",
                       {run.mothership_executable.string(), "--config", (dir / "mothership.yaml").string()}),
               dir / "mothership.log");
-    std::cout << "  mothership started (pid " << mothership.pid << "), exports in " << dir.string()
-              << std::endl;
+    out << "  mothership started (pid " << mothership.pid << "), exports in " << dir.string() << std::endl;
   }
   // The relay chain and the Earth station (issue 6): started first, on one mission clock, stopped last.
   std::vector<std::pair<std::string, Child>> services;
@@ -210,16 +217,15 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       const std::vector<std::string> net = relay_network_args(mission, name);
       argv.insert(argv.end(), net.begin(), net.end());
       services.emplace_back(name, start(in_host(mission, name, argv), run.output_dir / (name + ".log")));
-      std::cout << "  " << name << " started (pid " << services.back().second.pid << ")" << std::endl;
+      out << "  " << name << " started (pid " << services.back().second.pid << ")" << std::endl;
     }
   }
   std::vector<Child> children(mission.robots.size());
   std::vector<bool> started(mission.robots.size(), false);
   const auto t0 = Clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
-  std::cout << "mission " << mission.name << ": " << mission.robots.size() << " robots, domain "
-            << mission.domain_id << ", " << mission.transport << ", at most " << duration_s << " s"
-            << std::endl;
+  out << "mission " << mission.name << ": " << mission.robots.size() << " robots, domain "
+      << mission.domain_id << ", " << mission.transport << ", at most " << duration_s << " s" << std::endl;
   while (true) {
     for (std::size_t i = 0; i < children.size(); ++i) {
       if (!started[i] && elapsed() >= mission.robots[i].start_delay_s) {
@@ -228,8 +234,8 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
                                      (dirs[i] / "robot.yaml").string(), "--output", dirs[i].string()}),
                             dirs[i] / "robot.log");
         started[i] = true;
-        std::cout << "  robot " << mission.robots[i].id << " started (pid " << children[i].pid << ") at "
-                  << elapsed() << " s" << std::endl;
+        out << "  robot " << mission.robots[i].id << " started (pid " << children[i].pid << ") at "
+            << elapsed() << " s" << std::endl;
       }
       children[i].poll();
     }
@@ -321,8 +327,8 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       mothership.exit_code = 128 + SIGKILL;
     }
     if (*mothership.exit_code != 0)
-      std::cout << "  mothership exited " << *mothership.exit_code << " (see mothership/mothership.log)"
-                << std::endl;
+      out << "  mothership exited " << *mothership.exit_code << " (see mothership/mothership.log)"
+          << std::endl;
   }
   if (discovery.pid > 0) {
     discovery.poll();

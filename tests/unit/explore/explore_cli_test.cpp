@@ -128,13 +128,21 @@ TEST(ExploreCli, WritesTimeToCoverageInTheIssuesShape) {
   }
 }
 
-TEST(ExploreCli, LeavesDdsAndTcModesToSpeleoMission) {
+TEST(ExploreCli, DdsAndTcModesRefuseBadOptionsBeforeStartingAnything) {
   ScratchDir dir;
-  for (const char* mode : {"dds", "tc"}) {
-    const auto r = run_command({bench(), "explore", "--mode", mode, "--output", dir.path().string()});
-    EXPECT_EQ(r.exit_code, 2) << r.output;
-    EXPECT_NE(r.output.find("speleo-mission"), std::string::npos) << r.output;
-  }
+  const auto tc = run_command(
+      {bench(), "explore", "--mode", "tc", "--netns-prefix", "Bad-Prefix", "--output", dir.path().string()});
+  EXPECT_EQ(tc.exit_code, 2) << tc.output;
+  EXPECT_NE(tc.output.find("--netns-prefix"), std::string::npos) << tc.output;
+  const auto subnet = run_command(
+      {bench(), "explore", "--mode", "tc", "--netns-subnet", "10.77", "--output", dir.path().string()});
+  EXPECT_EQ(subnet.exit_code, 2) << subnet.output;
+  EXPECT_NE(subnet.output.find("--netns-subnet"), std::string::npos) << subnet.output;
+  const auto dds =
+      run_command({bench(), "explore", "--mode", "dds", "--method", "om", "--output", dir.path().string()});
+  EXPECT_EQ(dds.exit_code, 2) << dds.output;
+  EXPECT_NE(dds.output.find("'om'"), std::string::npos) << dds.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "runs"));
   const auto bad = run_command({bench(), "explore", "--rate", "fast", "--output", dir.path().string()});
   EXPECT_EQ(bad.exit_code, 2) << bad.output;
   EXPECT_NE(bad.output.find("--rate"), std::string::npos) << bad.output;

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
@@ -27,6 +28,7 @@ struct RunOptions {
   std::filesystem::path relay_executable;  ///< speleo-relay (started when the mission has a relay: section)
   /// deploy/security/make-mission-pki.sh: makes DIR/pki for a secured mission without dds.security.folder.
   std::filesystem::path pki_script;
+  std::ostream* log = nullptr;  ///< the launcher's progress lines; null: std::cout
 };
 
 /// @brief What happened to one robot.
