@@ -21,6 +21,7 @@
 #include <nlohmann/json.hpp>
 
 #include "explore_output.hpp"
+#include "json_file.hpp"
 #include "machine_info.hpp"
 #include "speleo/explore/coverage_log_yaml.hpp"
 #include "speleo/explore/exploration_team.hpp"
@@ -165,16 +166,6 @@ std::string mission_yaml(const ExploreBenchOptions& o, const explore::Exploratio
   return y.str();
 }
 
-json read_json(const std::filesystem::path& file) {
-  try {
-    return json::parse(io::read_file(file));
-  } catch (const io::ReadError&) {
-    throw;
-  } catch (const std::exception& e) {
-    throw io::ReadError(file, e.what());
-  }
-}
-
 /// The rows of a CSV of numbers whose first line is exactly @p header.
 std::vector<std::vector<double>> read_numbers_csv(const std::filesystem::path& file,
                                                   const std::string& header) {
@@ -235,7 +226,7 @@ struct RobotLogs {
 RobotLogs read_robot(const std::filesystem::path& dir, std::uint32_t id) {
   RobotLogs r;
   r.id = id;
-  r.stats = read_json(dir / "stats.json");
+  r.stats = read_json_file(dir / "stats.json");
   r.frames = read_numbers_csv(dir / "coverage_frames.csv", "frame,due_team_s,done_team_s,rays,new_voxels");
   r.voxels = read_numbers_csv(dir / "observed_voxels.csv", "frame,index");
   r.link = read_numbers_csv(dir / "link_log.csv", "team_s,bytes_sent,bytes_received");
@@ -361,7 +352,7 @@ Scored score(const sim::VoxelGrid& truth, const std::vector<RobotLogs>& logs, co
 json mothership_bytes(const std::filesystem::path& run_dir, const std::string& method) {
   const std::filesystem::path file = run_dir / "mothership" / "summary.json";
   if (!std::filesystem::exists(file)) return nullptr;
-  const json s = read_json(file);
+  const json s = read_json_file(file);
   const json& robots = method == "gmm" ? s.value("robots", json::array())
                                        : s.value("baseline", json::object()).value("robots", json::array());
   json out = json::object();

@@ -1,10 +1,10 @@
 // `speleo-bench evaluate --mission M --run DIR`: a real mission run against its offline flight.
 #include "mission_run_compare.hpp"
 
-#include <charconv>
 #include <sstream>
 #include <string_view>
 
+#include "json_file.hpp"
 #include "speleo/io/atomic_file.hpp"
 #include "speleo/io/read_error.hpp"
 
@@ -12,15 +12,6 @@ namespace speleo::bench::mission_eval {
 namespace {
 
 using nlohmann::json;
-
-json read_json(const std::filesystem::path& file) {
-  const std::string text = io::read_file(file);
-  try {
-    return json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw io::ReadError(file, std::string("not JSON: ") + e.what());
-  }
-}
 
 /// The value at @p path (dot-separated) of @p j, which must exist and be a number (or a string when
 /// @p text); errors name the file and the field.
@@ -39,50 +30,13 @@ const json& field(const json& j, const std::filesystem::path& file, const std::s
   return *at;
 }
 
-/// baseline_occupied_keys.csv: `map,x,y,z`; `fused` rows are the fused map, `<id>` rows each source's own.
-MissionRun::OccupiedKeys read_occupied_keys(const std::filesystem::path& file) {
-  MissionRun::OccupiedKeys out;
-  std::istringstream in(io::read_file(file));
-  std::string line;
-  if (!std::getline(in, line) || line != "map,x,y,z") throw io::ReadError(file, "header: expected map,x,y,z");
-  std::size_t row = 1;
-  while (std::getline(in, line)) {
-    ++row;
-    const std::size_t c = line.find(',');
-    std::int32_t xyz[3] = {};
-    std::string_view rest = std::string_view(line).substr(c == std::string::npos ? line.size() : c + 1);
-    bool ok = c != std::string::npos;
-    for (int i = 0; i < 3 && ok; ++i) {
-      const auto [end, ec] = std::from_chars(rest.data(), rest.data() + rest.size(), xyz[i]);
-      ok = ec == std::errc() && std::abs(xyz[i]) <= baselines::kMaxPackedKey &&
-           (i == 2 ? end == rest.data() + rest.size() : end != rest.data() + rest.size() && *end == ',');
-      if (ok && i < 2) rest.remove_prefix(static_cast<std::size_t>(end - rest.data()) + 1);
-    }
-    if (!ok) throw io::ReadError(file, "row " + std::to_string(row) + ": expected map,x,y,z");
-    const std::uint64_t key = baselines::pack_key(xyz[0], xyz[1], xyz[2]);
-    const std::string map = line.substr(0, c);
-    if (map == "fused") {
-      out.fused.keys.push_back(key);
-      continue;
-    }
-    std::uint32_t id = 0;
-    const auto [end, ec] = std::from_chars(map.data(), map.data() + map.size(), id);
-    if (ec != std::errc() || end != map.data() + map.size())
-      throw io::ReadError(file, "row " + std::to_string(row) + ": map must be fused or a robot id");
-    out.by_robot[id].keys.push_back(key);
-  }
-  out.fused.normalise();
-  for (auto& [id, keys] : out.by_robot) keys.normalise();
-  return out;
-}
-
 /// Each robot's map as @p held holds it against the robot's offline final map.
-json maps_row(const MissionRun::OccupiedKeys& held,
+json maps_row(const baselines::OccupiedKeys& held,
               const std::map<std::uint32_t, baselines::VoxelSet>& offline, std::uint32_t id) {
   static const baselines::VoxelSet none;
   const auto own = offline.find(id);
-  const auto got = held.by_robot.find(id);
-  const baselines::VoxelSet& a = got == held.by_robot.end() ? none : got->second;
+  const auto got = held.by_source.find(id);
+  const baselines::VoxelSet& a = got == held.by_source.end() ? none : got->second;
   const baselines::VoxelSet& b = own == offline.end() ? none : own->second;
   return {{"occupied_run", a.size()}, {"occupied_offline", b.size()}, {"equal", a.keys == b.keys}};
 }
@@ -97,15 +51,15 @@ MissionRun read_mission_run(const std::filesystem::path& dir) {
   MissionRun run;
   run.dir = dir;
   const std::filesystem::path mission_file = dir / "mission.json";
-  const json mission = read_json(mission_file);
+  const json mission = read_json_file(mission_file);
   if (!mission.contains("robots") || !mission["robots"].is_array())
     throw io::ReadError(mission_file, "robots: missing");
   const std::filesystem::path summary_file = dir / "mothership" / "summary.json";
-  const json summary = read_json(summary_file);
+  const json summary = read_json_file(summary_file);
   for (std::size_t i = 0; i < mission["robots"].size(); ++i) {
     const auto id = field(mission["robots"][i], mission_file, "id").get<std::uint32_t>();
     const std::filesystem::path stats_file = dir / "robots" / std::to_string(id) / "stats.json";
-    const json stats = read_json(stats_file);
+    const json stats = read_json_file(stats_file);
     const std::string method = field(stats, stats_file, "method", true).get<std::string>();
     if (i == 0) run.method = method;
     if (method != run.method)
@@ -126,9 +80,9 @@ MissionRun read_mission_run(const std::filesystem::path& dir) {
     run.resolution = field(summary, summary_file, "baseline.resolution").get<double>();
     run.mothership_bytes_received =
         field(summary, summary_file, "baseline.bytes_received").get<std::uint64_t>();
-    run.mothership = read_occupied_keys(dir / "mothership" / "baseline_occupied_keys.csv");
+    run.mothership = baselines::read_occupied_keys(dir / "mothership" / "baseline_occupied_keys.csv");
     if (const auto earth = dir / "earth" / "baseline_occupied_keys.csv"; std::filesystem::exists(earth))
-      run.earth = read_occupied_keys(earth);
+      run.earth = baselines::read_occupied_keys(earth);
   }
   return run;
 }

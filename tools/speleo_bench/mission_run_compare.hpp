@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mission_results.hpp"
+#include "speleo/baselines/occupied_outputs.hpp"
 
 namespace speleo::bench::mission_eval {
 
@@ -32,18 +33,13 @@ struct MissionRun {
     std::uint64_t messages = 0;         ///< change sets or keyframes published
     std::uint64_t chunks = 0;           ///< og/om: chunks published
   };
-  /// A baseline_occupied_keys.csv: the fused map's occupied voxels and each source's own.
-  struct OccupiedKeys {
-    baselines::VoxelSet fused;
-    std::map<std::uint32_t, baselines::VoxelSet> by_robot;
-  };
   std::filesystem::path dir;
   std::string method;       ///< gmm, og, om
   double resolution = 0.0;  ///< og/om: the baseline map's voxel edge
   std::map<std::uint32_t, Robot> robots;
   std::uint64_t mothership_bytes_received = 0;
-  OccupiedKeys mothership;            ///< og/om: mothership/baseline_occupied_keys.csv
-  std::optional<OccupiedKeys> earth;  ///< og/om with a relay: earth/baseline_occupied_keys.csv
+  baselines::OccupiedKeys mothership;            ///< og/om: mothership/baseline_occupied_keys.csv
+  std::optional<baselines::OccupiedKeys> earth;  ///< og/om with a relay: earth/baseline_occupied_keys.csv
 };
 
 /// Reads the run folder. @throws io::ReadError naming the file and the field that is missing or wrong.

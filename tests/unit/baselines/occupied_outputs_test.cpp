@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "speleo/io/ply_writer.hpp"
+#include "speleo/io/read_error.hpp"
 
 namespace speleo::baselines {
 namespace {
@@ -108,6 +109,36 @@ TEST(OccupiedOutputs, AMissingFolderIsAnErrorNamingTheFile) {
   }
   EXPECT_FALSE(std::filesystem::exists(dir));
   std::filesystem::remove_all(dir.parent_path());
+}
+
+/// read_occupied_keys gives back what write_occupied_outputs wrote (the fusion's own sets are the oracle),
+/// and refuses a row that is not map,x,y,z naming the file and the row.
+TEST(OccupiedOutputs, TheKeysFileReadsBackAsTheFusionsSets) {
+  const std::filesystem::path dir = fresh_dir("read_back");
+  ChangeSetFusion fusion;
+  std::mt19937 rng(5);
+  std::uniform_int_distribution<int> coord(-40, 40);
+  for (std::uint32_t source : {1u, 2u, 7u}) {
+    std::vector<occupancy::KeyedLogOdds> voxels;
+    for (int i = 0; i < 300; ++i)
+      voxels.push_back({occupancy::VoxelKey(coord(rng), coord(rng), coord(rng)), i % 3 == 0 ? -0.4f : 0.85f});
+    (void)fusion.apply(source, voxels);
+  }
+  (void)write_occupied_outputs(fusion, 0.1, dir);
+  const OccupiedKeys back = read_occupied_keys(dir / "baseline_occupied_keys.csv");
+  EXPECT_EQ(back.fused.keys, fusion.occupied().keys);
+  ASSERT_EQ(back.by_source.size(), 3u);
+  for (std::uint32_t source : {1u, 2u, 7u})
+    EXPECT_EQ(back.by_source.at(source).keys, fusion.occupied_of(source).keys) << "source " << source;
+
+  std::ofstream(dir / "bad.csv") << "map,x,y,z\nfused,1,2,3\nrobot,1,2,3\n";
+  try {
+    (void)read_occupied_keys(dir / "bad.csv");
+    FAIL() << "no error";
+  } catch (const io::ReadError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv: row 3"), std::string::npos) << e.what();
+  }
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

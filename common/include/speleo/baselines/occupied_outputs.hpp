@@ -4,7 +4,9 @@
 /// (BaselineAgent::write_outputs) and the mothership (BaselineReceiver::export_to).
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
+#include <map>
 
 #include "speleo/baselines/change_set_fusion.hpp"
 
@@ -17,5 +19,16 @@ namespace speleo::baselines {
 /// @throws std::runtime_error naming the file when writing fails.
 std::size_t write_occupied_outputs(const ChangeSetFusion& fusion, double resolution,
                                    const std::filesystem::path& dir);
+
+/// @brief What a `baseline_occupied_keys.csv` holds: the fused map's occupied voxels and each source's own.
+struct OccupiedKeys {
+  VoxelSet fused;
+  std::map<std::uint32_t, VoxelSet> by_source;
+};
+
+/// @brief Reads a `baseline_occupied_keys.csv` as write_occupied_outputs writes it.
+/// @throws io::ReadError naming the file and the row that is not `map,x,y,z` (map `fused` or a source id,
+/// keys within the packable range).
+[[nodiscard]] OccupiedKeys read_occupied_keys(const std::filesystem::path& file);
 
 }  // namespace speleo::baselines
