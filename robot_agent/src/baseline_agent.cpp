@@ -51,6 +51,7 @@ BaselineAgent::BaselineAgent(qos::Participant& participant, const RobotOptions& 
   po.method = options_.baseline.method;
   po.resolution = options_.baseline.resolution;
   po.use_link_budget = options_.dds.link_budget.has_value();
+  po.queue_limit_s = options_.baseline.queue_limit_s;
   publisher_ = std::make_unique<BaselinePublisher>(participant, po);
   BaselineSubscriberOptions so;
   so.method = options_.baseline.method;
@@ -147,6 +148,12 @@ nlohmann::json BaselineAgent::stats_json() const {
       {"voxels_published", ps.voxels_published},
       {"write_retries", ps.write_retries},
       {"write_failures", ps.write_failures},
+      {"queue_limit_s", options_.baseline.queue_limit_s},
+      {"packets_offered", ps.packets_offered},
+      {"packets_dropped", ps.packets_dropped},
+      {"bytes_offered", ps.bytes_offered},
+      {"bytes_dropped", ps.bytes_dropped},
+      {"voxels_dropped", ps.voxels_dropped},
       {"encode_ms", summary(ps.encode_ms)},
       {"insert_ms", summary(insert_ms_)},
       {"peer_apply_ms", summary(apply_ms_)},

@@ -3,10 +3,12 @@
 
 #include "speleo/robot_agent/baseline_publisher.hpp"
 
+#include <algorithm>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <stdexcept>
 
+#include "speleo/baselines/og_codec.hpp"
 #include "speleo/idl/change_set_message.hpp"
 #include "speleo/idl/speleoPubSubTypes.h"
 #include "speleo/idl/topics.hpp"
@@ -67,6 +69,21 @@ BaselinePublisher::BaselinePublisher(qos::Participant& participant, const Baseli
     throw std::invalid_argument("baseline publisher: method must be og or om");
   if (options_.use_link_budget && !participant.options().link_budget)
     throw std::invalid_argument("baseline publisher: use_link_budget needs a participant with a link budget");
+  if (options_.queue_limit_s > 0.0) {
+    if (options_.method != baselines::MapMethod::kOg)
+      throw std::invalid_argument("baseline.queue_limit_s: og only (an OM .ot stream cannot be cut)");
+    if (!options_.use_link_budget)
+      throw std::invalid_argument("baseline.queue_limit_s: needs a link budget (dds.link_budget)");
+    const qos::LinkBudget& b = *participant.options().link_budget;
+    explore::LinkOptions link;  // drains at what the flow controller admits per period
+    link.rate_bytes_per_second = 1000.0 *
+                                 static_cast<double>(b.bytes_per_period - qos::link_budget_reserve(b)) /
+                                 static_cast<double>(b.period_ms);
+    link.discipline = explore::LinkDiscipline::drop;
+    link.queue_bytes = std::max(link.rate_bytes_per_second * options_.queue_limit_s,
+                                2.0 * static_cast<double>(baselines::og_bytes(kOgPacketCells)));
+    drop_queue_.emplace(link);
+  }
   writer_ = std::make_unique<Writer>(participant, options_);
   thread_ = std::thread([this] { loop(); });
 }
@@ -86,12 +103,35 @@ void BaselinePublisher::publish(std::vector<occupancy::KeyedLogOdds> changes) {
   {
     const std::lock_guard lock(mutex_);
     ++stats_.change_sets_made;
+    if (drop_queue_) admit(changes);
+    if (changes.empty()) return;
     queued_voxel_bytes_ += 8 * changes.size();
     queue_.push_back(std::move(changes));
     stats_.bytes_queued = queued_voxel_bytes_ + (stats_.wire_bytes - stats_.bytes_acknowledged);
     stats_.max_bytes_queued = std::max(stats_.max_bytes_queued, stats_.bytes_queued);
   }
   wake_.notify_all();
+}
+
+void BaselinePublisher::admit(std::vector<occupancy::KeyedLogOdds>& changes) {
+  const double t = std::chrono::duration<double>(Clock::now() - started_).count();
+  (void)drop_queue_->advance(std::max(t, drop_queue_->now()));
+  std::vector<occupancy::KeyedLogOdds> kept;
+  for (std::size_t first = 0; first < changes.size(); first += kOgPacketCells) {
+    const std::size_t cells = std::min(kOgPacketCells, changes.size() - first);
+    const std::size_t bytes = baselines::og_bytes(cells);
+    ++stats_.packets_offered;
+    stats_.bytes_offered += bytes;
+    if (drop_queue_->offer(drop_queue_->now(), bytes, next_packet_++)) {
+      const auto begin = changes.begin() + static_cast<std::ptrdiff_t>(first);
+      kept.insert(kept.end(), begin, begin + static_cast<std::ptrdiff_t>(cells));
+    } else {  // as a tbf: this packet does not fit the queue, so it is never sent
+      ++stats_.packets_dropped;
+      stats_.bytes_dropped += bytes;
+    }
+  }
+  stats_.voxels_dropped += changes.size() - kept.size();
+  changes = std::move(kept);
 }
 
 bool BaselinePublisher::idle() const {

@@ -161,6 +161,10 @@ void RobotOptions::validate() const {
     throw std::invalid_argument(
         "dds.link_budget.pacing: paces keyframes only (method gmm); the og / om change sets need the flow "
         "controller's own budget");
+  if (baseline.queue_limit_s > 0.0 && baseline.method != baselines::MapMethod::kOg)
+    throw std::invalid_argument("baseline.queue_limit_s: og only (an OM .ot stream cannot be cut)");
+  if (baseline.queue_limit_s > 0.0 && !dds.link_budget)
+    throw std::invalid_argument("baseline.queue_limit_s: needs dds.link_budget (it drops beyond the budget)");
   dds.validate();
 }
 
@@ -215,8 +219,9 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
   if (!m) top.fail("method", "expected gmm, og or om, got '" + method + "'");
   o.baseline.method = *m;
   const Fields bl = top.child("baseline");
-  bl.only({"resolution"});
+  bl.only({"resolution", "queue_limit_s"});
   o.baseline.resolution = bl.number("resolution", o.baseline.resolution, 0.01, 10.0);
+  o.baseline.queue_limit_s = bl.number("queue_limit_s", 0.0, 0.0, 3600.0);
   if (top.has("planner") && o.input.kind != InputKind::kExplore)
     top.fail("planner", "only an explore input plans (input.kind: explore)");
   o.planner = planning::read_planner_config(top.child("planner"));

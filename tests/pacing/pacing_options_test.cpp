@@ -231,5 +231,47 @@ TEST(MissionPacingOption, BadValuesAreRefusedNamingTheFileAndTheField) {
       io::ReadError);
 }
 
+TEST(MissionLinkOptions, MtuAndTheOgDropQueueReachEachRobotsConfig) {
+  const std::string yaml = "method: og\nbaseline: {resolution: 0.2, queue_limit_s: 0.5}\n" +
+                           mission_yaml("{bytes_per_period: 3125, period_ms: 100, mtu_bytes: 1500}", "none");
+  const robot_agent::RobotOptions limited = robot_of_mission(yaml, 1);
+  ASSERT_TRUE(limited.dds.link_budget.has_value());
+  EXPECT_EQ(limited.dds.link_budget->mtu_bytes, 1500u);
+  EXPECT_DOUBLE_EQ(limited.baseline.queue_limit_s, 0.5);
+  EXPECT_DOUBLE_EQ(limited.baseline.resolution, 0.2);
+  // Robot 1 has no budget (link_budget: none): nothing to drop beyond, so no queue limit either.
+  const robot_agent::RobotOptions unlimited = robot_of_mission(yaml, 0);
+  EXPECT_FALSE(unlimited.dds.link_budget.has_value());
+  EXPECT_DOUBLE_EQ(unlimited.baseline.queue_limit_s, 0.0);
+}
+
+TEST(MissionLinkOptions, BadValuesAreRefusedNamingTheField) {
+  const struct {
+    std::string yaml, field;
+  } cases[] = {
+      {mission_yaml("{bytes_per_period: 3125, period_ms: 100, mtu_bytes: 100}"), "link_budget.mtu_bytes"},
+      {"method: om\nbaseline: {queue_limit_s: 0.5}\n" +
+           mission_yaml("{bytes_per_period: 3125, period_ms: 100}"),
+       "baseline.queue_limit_s"},
+      {"method: og\nbaseline: {queue_limit_s: -1}\n" +
+           mission_yaml("{bytes_per_period: 3125, period_ms: 100}"),
+       "baseline.queue_limit_s"},
+  };
+  for (const auto& c : cases) {
+    ScratchDir dir;
+    write_file(dir / "mission.yaml", c.yaml);
+    std::string e;
+    try {
+      (void)mission::load_mission(dir / "mission.yaml");
+    } catch (const io::ReadError& err) {
+      e = err.what();
+    }
+    EXPECT_NE(e.find(c.field), std::string::npos) << c.yaml << " -> " << e;
+  }
+  // A robot config: og only, and only with a budget.
+  EXPECT_NE(error_of(robot_yaml("") + "baseline: {queue_limit_s: 0.5}\n").find("baseline.queue_limit_s"),
+            std::string::npos);
+}
+
 }  // namespace
 }  // namespace speleo::test

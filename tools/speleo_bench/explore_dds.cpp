@@ -25,6 +25,7 @@
 #include "machine_info.hpp"
 #include "speleo/explore/coverage_log_yaml.hpp"
 #include "speleo/explore/exploration_team.hpp"
+#include "speleo/explore/ground_contact.hpp"
 #include "speleo/io/atomic_file.hpp"
 #include "speleo/io/read_error.hpp"
 #include "speleo/mission/mission_options.hpp"
@@ -54,6 +55,8 @@ void on_stop_signal(int) {
 
 /// --mode tc: the share of the tbf rate given to each robot's map flow controller.
 constexpr double kTcMapShare = 0.8;
+/// --mode tc: the namespaces' veth MTU (deploy/netns/speleo-netns.sh leaves Linux's 1500).
+constexpr std::uint32_t kTcMtuBytes = 1500;
 
 /// --mode tc: one network namespace per process (deploy/netns/speleo-netns.sh), each robot's link shaped by
 /// tc tbf at the rate in both directions, discovery through a Fast DDS discovery server in the bridge's.
@@ -142,13 +145,22 @@ std::string mission_yaml(const ExploreBenchOptions& o, const explore::Exploratio
     const double share = tc != nullptr ? kTcMapShare : 1.0;
     const auto per_100ms =
         static_cast<std::uint32_t>(std::max(64.0, std::round(share * rate.bytes_per_second / 10.0)));
-    y << "link_budget: {bytes_per_period: " << per_100ms << ", period_ms: 100}\n";
+    // tc: datagrams capped at the veths' 1500-byte MTU (kTcMtuBytes), so no UDP datagram is cut into IP
+    // fragments, of which the tbf would drop one and lose the whole datagram (OG's 56 kB chunks then never
+    // got through), and the budget holds on the link's own bytes.
+    y << "link_budget: {bytes_per_period: " << per_100ms << ", period_ms: 100";
+    if (tc != nullptr) y << ", mtu_bytes: " << kTcMtuBytes;
+    y << "}\n";
   }
   explore::CoverageLogOptions log;
   log.lattice = explore::CoverageLattice::of(w.truth);
   log.point_stride = explore::TeamOptions().pixel_stride * explore::TeamOptions().pixel_stride;
   y << "method: " << method << "\n"
-    << "baseline: {resolution: 0.2}\n"
+    << "baseline: {resolution: 0.2"
+    << (method == "og" && std::isfinite(rate.bytes_per_second)
+            ? ", queue_limit_s: " + std::to_string(explore::TeamOptions().og_queue_seconds)
+            : std::string())
+    << "}\n"
     << "gmm: {components: 100, max_iterations: 30}\nkeyframes: {lambda: 0.6}\n"
     << "grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10.0, record_own_only: false}\n"
     << "camera: {width: 320, height: 240, min_range: 0.1, max_range: 10.0, noise: true}\n"
@@ -244,8 +256,54 @@ struct Scored {
 };
 
 /// The team's coverage curve, bytes and positions from the robots' logs (see the file comment).
-Scored score(const sim::VoxelGrid& truth, const std::vector<RobotLogs>& logs, const ExploreBenchOptions& o,
-             const std::filesystem::path& run_dir) {
+/// Ground-truth contacts from the robots' flown.csv, sampled every 0.1 s of team time as the fast mode
+/// steps (explore/ground_contact.hpp, the fast mode's body radius and cylinder model). A robot without a
+/// flown.csv is left out.
+void score_contacts(const explore::ExplorationWorld& world, const std::vector<RobotLogs>& logs, double t0,
+                    double duration_s, Scored& out) {
+  const explore::TeamOptions team;
+  std::vector<double> times;
+  for (std::size_t k = 0; static_cast<double>(k) * team.step_s <= duration_s + 1e-9; ++k)
+    times.push_back(t0 + static_cast<double>(k) * team.step_s);
+  std::vector<std::vector<Eigen::Vector3d>> paths;
+  std::vector<std::size_t> which;  // paths[j] is logs[which[j]]'s
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    if (logs[i].flown.empty()) continue;
+    std::vector<explore::PathPoint> path;
+    for (const auto& row : logs[i].flown) path.push_back({row[0], Eigen::Vector3d(row[1], row[2], row[3])});
+    paths.push_back(explore::resample_path(path, times));
+    which.push_back(i);
+  }
+  const explore::CaveContactCheck cave(*world.scene, team.body_radius_m);
+  const planning::InterRobotOptions& cyl = team.explorer.inter_robot;
+  const explore::ContactCounts c =
+      explore::count_contacts(cave, paths, times, team.body_radius_m, cyl.robot_radius, cyl.robot_height);
+  explore::TrialResult& res = out.result;
+  res.cave_collisions = c.cave_collisions;
+  res.robot_collisions = c.robot_collisions;
+  res.cylinder_violations = c.cylinder_violations;
+  res.min_robot_distance_m = c.min_robot_distance_m;
+  for (std::size_t j = 0; j < which.size(); ++j) {
+    explore::RobotResult& r = res.robots[which[j]];
+    r.min_wall_clearance_m = c.min_wall_clearance_m[j];
+    r.cave_collisions = c.robot_cave_collisions[j];
+    r.first_collision_time = c.first_collision_time[j] < 0.0 ? -1.0 : c.first_collision_time[j] - t0;
+    r.first_collision_position = c.first_collision_position[j];
+    json& rj = out.robots[which[j]];
+    rj["min_wall_clearance_m"] = r.min_wall_clearance_m;
+    rj["cave_collisions"] = r.cave_collisions;
+    rj["first_collision"] = r.first_collision_time < 0.0
+                                ? json(nullptr)
+                                : json{{"time_s", r.first_collision_time},
+                                       {"position",
+                                        {r.first_collision_position.x(), r.first_collision_position.y(),
+                                         r.first_collision_position.z()}}};
+  }
+}
+
+Scored score(const explore::ExplorationWorld& world, const std::vector<RobotLogs>& logs,
+             const ExploreBenchOptions& o, const std::filesystem::path& run_dir) {
+  const sim::VoxelGrid& truth = world.truth;
   Scored out;
   double t0 = std::numeric_limits<double>::infinity();
   for (const RobotLogs& r : logs) {
@@ -345,6 +403,7 @@ Scored score(const sim::VoxelGrid& truth, const std::vector<RobotLogs>& logs, co
           e.is_object() ? e.value("min_peer_distance_m", json(nullptr)) : json(nullptr)},
          {"cpu_share", r.stats.contains("cpu") ? r.stats["cpu"].value("share", 0.0) : 0.0}});
   }
+  score_contacts(world, logs, t0, o.duration_s, out);
   return out;
 }
 
@@ -516,7 +575,7 @@ int run_explore_dds(const ExploreBenchOptions& options) {
           std::vector<RobotLogs> logs;
           for (const mission::MissionRobot& r : m.robots)
             logs.push_back(read_robot(run.output_dir / "robots" / std::to_string(r.id), r.id));
-          scoring = score(world.truth, logs, options, run.output_dir);
+          scoring = score(world, logs, options, run.output_dir);
         } catch (const std::exception& e) {
           problem = e.what();
         }
@@ -538,23 +597,32 @@ int run_explore_dds(const ExploreBenchOptions& options) {
         const explore::TrialResult& t = trials.back();
         const std::string csv = trial_csv_name(method, rate.key, k + 1);
         io::write_file_atomic(output / "trials" / csv, trial_csv(t));
-        trial_list.push_back({{"seed", seed},
-                              {"scored", true},
-                              {"csv", "trials/" + csv},
-                              {"run", "runs/" + name},
-                              {"mission_ok", outcome.ok()},
-                              {"stop_reason", outcome.stop_reason},
-                              {"all_settled", outcome.all_settled},
-                              {"wall_s", outcome.wall_s},
-                              {"team_time_zero_s", scored.t0},
-                              {"final_coverage", t.coverage.back().coverage},
-                              {"time_to_coverage_s", trial_levels_json(t)},
-                              {"mothership_bytes_received", mothership_bytes(run.output_dir, method)},
-                              {"robots", scored.robots}});
+        trial_list.push_back(
+            {{"seed", seed},
+             {"scored", true},
+             {"csv", "trials/" + csv},
+             {"run", "runs/" + name},
+             {"mission_ok", outcome.ok()},
+             {"stop_reason", outcome.stop_reason},
+             {"all_settled", outcome.all_settled},
+             {"wall_s", outcome.wall_s},
+             {"team_time_zero_s", scored.t0},
+             {"final_coverage", t.coverage.back().coverage},
+             {"time_to_coverage_s", trial_levels_json(t)},
+             {"cave_collisions", t.cave_collisions},
+             {"robot_collisions", t.robot_collisions},
+             {"cylinder_violations", t.cylinder_violations},
+             {"min_robot_distance_m", std::isfinite(t.min_robot_distance_m) ? t.min_robot_distance_m : -1.0},
+             {"mothership_bytes_received", mothership_bytes(run.output_dir, method)},
+             {"robots", scored.robots}});
         if (!options.quiet)
-          std::fprintf(stderr, "%s: %.1f%% coverage after %.0f team s; mission %s (%s, %.0f wall s)\n",
-                       name.c_str(), 100.0 * t.coverage.back().coverage, options.duration_s,
-                       outcome.ok() ? "ok" : "FAILED", outcome.stop_reason.c_str(), outcome.wall_s);
+          std::fprintf(
+              stderr,
+              "%s: %.1f%% coverage after %.0f team s, %zu cave / %zu robot collisions; mission %s (%s, "
+              "%.0f wall s)\n",
+              name.c_str(), 100.0 * t.coverage.back().coverage, options.duration_s, t.cave_collisions,
+              t.robot_collisions, outcome.ok() ? "ok" : "FAILED", outcome.stop_reason.c_str(),
+              outcome.wall_s);
       }
       if (trials.empty()) {  // no trial of this configuration could be scored
         ttc[method][rate.key] = nullptr;

@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "speleo/baselines/og_codec.hpp"
+#include "speleo/explore/ground_contact.hpp"
 #include "speleo/explore/team_coverage.hpp"
 #include "speleo/gmm/wire_size.hpp"
 #include "speleo/occupancy/gmm_update.hpp"
@@ -35,16 +36,6 @@ std::uint64_t mix(std::uint64_t a, std::uint64_t b) {  // splitmix64 of a combin
   z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return z ^ (z >> 31);
-}
-
-/// The 26 unit directions towards a voxel's neighbours.
-std::vector<Eigen::Vector3d> probe_directions() {
-  std::vector<Eigen::Vector3d> out;
-  for (int z = -1; z <= 1; ++z)
-    for (int y = -1; y <= 1; ++y)
-      for (int x = -1; x <= 1; ++x)
-        if (x || y || z) out.push_back(Eigen::Vector3d(x, y, z).normalized());
-  return out;
 }
 
 }  // namespace
@@ -169,7 +160,7 @@ struct ExplorationTeam::Impl {
                  return c;
                }()),
         pinhole(camera.intrinsics()),
-        probes(probe_directions()) {
+        cave(*w.scene, o.body_radius_m) {
     const auto& nodes = w.world.interior_points;
     const std::size_t last = 1 + (o.robots - 1) * static_cast<std::size_t>(o.start_spacing_nodes);
     if (nodes.size() < last + 2)
@@ -323,16 +314,11 @@ struct ExplorationTeam::Impl {
     for (std::size_t i = 0; i < robots.size(); ++i) {
       Robot& r = *robots[i];
       const Eigen::Vector3d p = r.explorer.advance(options.step_s).position;
-      bool hit = (p - before[i]).norm() > 0.0 && world.scene->occluded(before[i], p - before[i], 0.0, 1.0);
-      for (const Eigen::Vector3d& d : probes) {
-        const auto h = world.scene->intersect(p, d, 0.0, 2.0);
-        const double clearance = h ? h->t : 2.0;
-        r.result.min_wall_clearance_m = std::min(r.result.min_wall_clearance_m, clearance);
-        hit = hit || clearance < options.body_radius_m;
-      }
-      result.cave_collisions += hit ? 1 : 0;
-      r.result.cave_collisions += hit ? 1 : 0;
-      if (hit && r.result.first_collision_time < 0.0) {
+      const CaveContact h = cave.check(before[i], p);
+      r.result.min_wall_clearance_m = std::min(r.result.min_wall_clearance_m, h.clearance_m);
+      result.cave_collisions += h.hit ? 1 : 0;
+      r.result.cave_collisions += h.hit ? 1 : 0;
+      if (h.hit && r.result.first_collision_time < 0.0) {
         r.result.first_collision_time = time + options.step_s;
         r.result.first_collision_position = p;
         const planning::CollisionChecker checker(r.grid, options.explorer.planner.collision);
@@ -342,11 +328,12 @@ struct ExplorationTeam::Impl {
     const planning::InterRobotOptions& cyl = options.explorer.inter_robot;
     for (std::size_t i = 0; i < robots.size(); ++i) {
       for (std::size_t j = i + 1; j < robots.size(); ++j) {
-        const Eigen::Vector3d d = robots[i]->explorer.state().position - robots[j]->explorer.state().position;
-        result.min_robot_distance_m = std::min(result.min_robot_distance_m, d.norm());
-        result.robot_collisions += d.norm() < 2 * options.body_radius_m ? 1 : 0;
-        result.cylinder_violations +=
-            d.head<2>().norm() < 2 * cyl.robot_radius && std::abs(d.z()) < cyl.robot_height ? 1 : 0;
+        const PairContact c =
+            pair_contact(robots[i]->explorer.state().position, robots[j]->explorer.state().position,
+                         options.body_radius_m, cyl.robot_radius, cyl.robot_height);
+        result.min_robot_distance_m = std::min(result.min_robot_distance_m, c.distance_m);
+        result.robot_collisions += c.bodies_overlap ? 1 : 0;
+        result.cylinder_violations += c.inside_cylinders ? 1 : 0;
       }
     }
   }
@@ -375,7 +362,7 @@ struct ExplorationTeam::Impl {
   TeamCoverage coverage;
   sim::DepthCamera camera;
   sensors::PinholeCamera pinhole;
-  std::vector<Eigen::Vector3d> probes;
+  CaveContactCheck cave;
   std::vector<std::unique_ptr<Robot>> robots;
   sensors::DepthImage image;
   sensors::PointCloud world_points, sparse;

@@ -31,10 +31,13 @@ using io::yaml::Fields;
   const YAML::Node n = parent.raw(key);
   if (n.IsNull() || (n.IsScalar() && n.as<std::string>() == "none")) return std::nullopt;
   const Fields b = parent.child(key);
-  b.only({"bytes_per_period", "period_ms", "pacing"});
+  b.only({"bytes_per_period", "period_ms", "mtu_bytes", "pacing"});
   LinkBudgetOptions o;
   o.bytes_per_period = static_cast<std::uint32_t>(b.integer("bytes_per_period", 0, 64, 1 << 30, true));
   o.period_ms = static_cast<std::uint64_t>(b.integer("period_ms", 0, 1, 60000, true));
+  o.mtu_bytes = static_cast<std::uint32_t>(b.integer("mtu_bytes", 0, 0, 65535));
+  if (o.mtu_bytes != 0 && o.mtu_bytes < 576)
+    b.fail("mtu_bytes", "must be 0 (Fast DDS's datagrams) or in 576..65535");
   o.pacing = io::yaml::read_pacing(b);
   return o;
 }
@@ -252,8 +255,11 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   if (budget && budget->pacing && m.method != baselines::MapMethod::kGmm)
     top.fail("link_budget.pacing", "paces keyframes only (method gmm)");
   const Fields baseline = top.child("baseline");
-  baseline.only({"resolution"});
+  baseline.only({"resolution", "queue_limit_s"});
   m.baseline_resolution = baseline.number("resolution", m.baseline_resolution, 0.01, 10.0);
+  m.baseline_queue_limit_s = baseline.number("queue_limit_s", 0.0, 0.0, 3600.0);
+  if (m.baseline_queue_limit_s > 0.0 && m.method != baselines::MapMethod::kOg)
+    baseline.fail("queue_limit_s", "og only (an OM .ot stream cannot be cut)");
 
   const Fields cam = top.child("camera");
   cam.only({"width", "height", "min_range", "max_range", "noise"});
@@ -400,6 +406,8 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   root["grid"]["record_own_only"] = m.record_own_only;
   root["method"] = std::string(baselines::to_string(m.method));
   root["baseline"]["resolution"] = m.baseline_resolution;
+  if (m.baseline_queue_limit_s > 0.0 && r.link_budget)  // a robot without a budget has nothing to drop
+    root["baseline"]["queue_limit_s"] = m.baseline_queue_limit_s;
   root["dds"]["domain_id"] = m.domain_id;
   root["dds"]["transport"] = m.transport;
   root["dds"]["stall_timeout_s"] = m.peer_stall_timeout_s;
@@ -408,6 +416,7 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   if (r.link_budget) {
     root["dds"]["link_budget"]["bytes_per_period"] = r.link_budget->bytes_per_period;
     root["dds"]["link_budget"]["period_ms"] = r.link_budget->period_ms;
+    if (r.link_budget->mtu_bytes != 0) root["dds"]["link_budget"]["mtu_bytes"] = r.link_budget->mtu_bytes;
     if (const auto& p = r.link_budget->pacing)
       io::yaml::write_pacing(*p, root["dds"]["link_budget"]["pacing"]);
   }

@@ -13,7 +13,9 @@
 /// - bytes: each robot's link log ends at its stats.json bytes_published; what each robot received equals
 ///   what the other published, and what the mothership counted from each robot equals what it published
 ///   (the mission settled, so everything was delivered); the CSV's bytes are its link log's at each second;
-/// - the robots explored (plans made, distance flown) and their lateness is reported.
+/// - the robots explored (plans made, distance flown) and their lateness is reported;
+/// - the closest approach of the two robots equals the one interpolated here from their flown.csv every
+///   0.1 s of team time (the bench's ground-truth contact counts sample the same way).
 
 #include <gtest/gtest.h>
 
@@ -228,6 +230,33 @@ void check_one_trial(const std::string& method, const std::string& rate, double 
   for (const json& m : method == "gmm" ? mothership["robots"] : mothership["baseline"]["robots"])
     EXPECT_EQ(m["bytes_received"].get<double>(),
               stats[m["robot_id"].get<int>()]["bytes_published"].get<double>());
+
+  // Closest approach, from the robots' own flown.csv (team_s, x, y, z) interpolated here every 0.1 s.
+  std::map<int, std::vector<std::vector<double>>> flown;
+  for (int id : {1, 2})
+    flown[id] = read_csv(run / "robots" / std::to_string(id) / "flown.csv", "unix_s,team_s,x,y,z,yaw");
+  const auto at = [&](int id, double t) {
+    const auto& rows = flown[id];
+    if (t <= rows.front()[1]) return std::array<double, 3>{rows.front()[2], rows.front()[3], rows.front()[4]};
+    for (std::size_t k = 1; k < rows.size(); ++k) {
+      if (rows[k][1] <= t) continue;
+      const double w = (t - rows[k - 1][1]) / (rows[k][1] - rows[k - 1][1]);
+      std::array<double, 3> p{};
+      for (int a = 0; a < 3; ++a) p[a] = rows[k - 1][2 + a] + w * (rows[k][2 + a] - rows[k - 1][2 + a]);
+      return p;
+    }
+    return std::array<double, 3>{rows.back()[2], rows.back()[3], rows.back()[4]};
+  };
+  double closest = 1e300;
+  for (int k = 0; 0.1 * k <= duration + 1e-9; ++k) {
+    const auto a = at(1, t0 + 0.1 * k), b = at(2, t0 + 0.1 * k);
+    closest = std::min(closest, std::hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]));
+  }
+  EXPECT_NEAR(trial["min_robot_distance_m"].get<double>(), closest, 1e-6);
+  for (const json& robot : trial["robots"]) {
+    EXPECT_GT(robot["min_wall_clearance_m"].get<double>(), 0.0) << robot.dump(2);
+    EXPECT_LE(robot["min_wall_clearance_m"].get<double>(), 2.0) << robot.dump(2);
+  }
 
   // Lateness is reported per robot.
   for (const json& robot : trial["robots"]) {

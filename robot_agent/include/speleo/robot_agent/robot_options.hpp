@@ -112,6 +112,9 @@ struct LocalGridOptions {
 struct BaselineOptions {
   baselines::MapMethod method = baselines::MapMethod::kGmm;
   double resolution = 0.1;  ///< voxel edge of the og / om map, metres
+  /// og with a link budget: drop the change-set packets that would queue longer than this (seconds)
+  /// behind the budget, as a tc tbf does (BaselinePublisherOptions::queue_limit_s); 0: keep them all.
+  double queue_limit_s = 0.0;
 };
 
 /// @brief Everything speleo-robot needs.

@@ -24,9 +24,11 @@
 /// link_budget: {bytes_per_period: 3125, period_ms: 100}   # each robot's map traffic; omit for none
 /// #   + pacing: true   # or {window_ms: 1000, jitter_margin_ms: 10, controller_factor: 1.1}: keyframes
 /// #     paced in front of the writer (qos::LinkPacer); passed to each robot's dds.link_budget.pacing
+/// #   + mtu_bytes: 1500   # the link's IP MTU: datagrams capped at it, the budget held on the link itself
 /// gmm: {components: 100, max_iterations: 30}    # K
 /// method: gmm                                   # gmm | og | om: the map robots build and share
 /// baseline: {resolution: 0.1}                   # og / om voxel edge, metres (robots and mothership)
+/// #   + queue_limit_s: 0.5   # og: drop change-set packets queued longer than this behind the budget
 /// keyframes: {lambda: 0.6}
 /// grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10, record_own_only: false}
 /// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10, noise: true}
@@ -72,6 +74,7 @@ struct MissionHost {
 struct LinkBudgetOptions {
   std::uint32_t bytes_per_period = 3125;
   std::uint64_t period_ms = 100;
+  std::uint32_t mtu_bytes = 0;  ///< qos::LinkBudget::mtu_bytes (0: Fast DDS's datagrams)
   /// Pacing in front of the writer (speleo/io/pacing_fields.hpp, qos::LinkBudget::Pacing); method gmm.
   std::optional<io::yaml::PacingFields> pacing;
 };
@@ -156,6 +159,7 @@ struct MissionOptions {
   double grid_max_range = 10.0;
   baselines::MapMethod method = baselines::MapMethod::kGmm;  ///< `method:`
   double baseline_resolution = 0.1;                          ///< `baseline: {resolution}`
+  double baseline_queue_limit_s = 0.0;                       ///< `baseline: {queue_limit_s}` (og)
   bool record_own_only = false;
   int camera_width = 320;
   int camera_height = 240;
