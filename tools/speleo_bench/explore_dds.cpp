@@ -125,6 +125,7 @@ std::string mission_yaml(const ExploreBenchOptions& o, const explore::Exploratio
   y.precision(17);
   y << "# written by speleo-bench explore --mode " << o.mode << " (tools/speleo_bench/explore_dds.hpp)\n"
     << "mission: " << name << "\n"
+    << "seed: " << seed << "\n"  // the robots' camera noise and EM, as the planner's, vary per trial
     << "duration_s: " << o.duration_s / o.time_scale + o.margin_s << "\n"
     << "stop_when_settled: true\nstop_timeout_s: 10\n"
     << "world: \"" << o.world << "\"\n"
@@ -142,7 +143,10 @@ std::string mission_yaml(const ExploreBenchOptions& o, const explore::Exploratio
   if (std::isfinite(rate.bytes_per_second)) {
     // tc: the map traffic paced below the tbf (kTcMapShare of it), as the multi-host chain mission does:
     // odometry, status, trajectories, heartbeats and acknowledgements share the link outside the controller.
-    const double share = tc != nullptr ? kTcMapShare : 1.0;
+    // Fast DDS's flow controller charges a datagram once however many readers it goes to, and every map
+    // sample goes to each peer and the mothership (unicast, `robots` copies), so the controller gets the
+    // share divided by that many.
+    const double share = tc != nullptr ? kTcMapShare / static_cast<double>(o.robots) : 1.0;
     const auto per_100ms =
         static_cast<std::uint32_t>(std::max(64.0, std::round(share * rate.bytes_per_second / 10.0)));
     // tc: datagrams capped at the veths' 1500-byte MTU (kTcMtuBytes), so no UDP datagram is cut into IP
