@@ -120,7 +120,7 @@ RobotApp::RobotApp(RobotOptions options)
         gmm::EmOptions em;
         em.components = options_.components;
         em.max_iterations = options_.max_iterations;
-        em.seed = options_.robot_id + 1;
+        em.seed = options_.em_seed;
         return em;
       }()),
       selector_([&] {

@@ -203,8 +203,10 @@ RobotOptions load_robot_options(const std::filesystem::path& path) {
   o.input = read_input(top.child("input", true), base);
   o.camera = read_camera(top.child("camera"));
   const Fields gmm = top.child("gmm");
-  gmm.only({"components", "max_iterations"});
+  gmm.only({"components", "max_iterations", "seed"});
   o.components = static_cast<int>(gmm.integer("components", o.components, 1, 1024));
+  o.em_seed = static_cast<std::uint64_t>(
+      gmm.integer("seed", static_cast<std::int64_t>(o.robot_id) + 1, 0, INT64_MAX));
   o.max_iterations = static_cast<int>(gmm.integer("max_iterations", o.max_iterations, 1, 1000));
   const Fields kf = top.child("keyframes");
   kf.only({"lambda"});

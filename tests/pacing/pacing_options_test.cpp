@@ -245,6 +245,21 @@ TEST(MissionLinkOptions, MtuAndTheOgDropQueueReachEachRobotsConfig) {
   EXPECT_DOUBLE_EQ(unlimited.baseline.queue_limit_s, 0.0);
 }
 
+TEST(MissionSeed, VariesEveryRobotsNoiseAndEmSeedsAndDefaultsToTheIdPlusOne) {
+  const std::string plain = mission_yaml("{bytes_per_period: 3125, period_ms: 100}");
+  for (std::size_t i : {0u, 1u}) {
+    const robot_agent::RobotOptions r = robot_of_mission(plain, i);
+    EXPECT_EQ(r.camera.seed, i + 2);  // ids 1 and 2
+    EXPECT_EQ(r.em_seed, i + 2);
+    const robot_agent::RobotOptions s = robot_of_mission("seed: 7\n" + plain, i);
+    EXPECT_EQ(s.camera.seed, 7000 + i + 2);
+    EXPECT_EQ(s.em_seed, 7000 + i + 2);
+  }
+  // A robot config without gmm.seed: its id + 1, as before the key existed.
+  ScratchDir dir;
+  EXPECT_EQ(load(dir, robot_yaml("")).em_seed, 2u);
+}
+
 TEST(MissionLinkOptions, BadValuesAreRefusedNamingTheField) {
   const struct {
     std::string yaml, field;

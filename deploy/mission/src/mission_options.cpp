@@ -200,7 +200,8 @@ MissionOptions load_mission(const std::filesystem::path& path) {
             "method",
             "baseline",
             "planner",
-            "coverage_log"});
+            "coverage_log",
+            "seed"});
   MissionOptions m;
   m.file = path;
   m.relay = top.has("relay");
@@ -208,6 +209,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   m.duration_s = top.number("duration_s", m.duration_s, 1.0, 86400.0);
   m.stop_when_settled = top.boolean("stop_when_settled", m.stop_when_settled);
   m.stop_timeout_s = top.number("stop_timeout_s", m.stop_timeout_s, 0.1, 600.0);
+  m.seed = static_cast<std::uint64_t>(top.integer("seed", 0, 0, 1'000'000'000'000));
   const std::string world = top.text("world", "");
   const bool skip_missing = top.boolean("skip_missing", false);
 
@@ -393,9 +395,10 @@ std::string robot_config_yaml(const MissionOptions& m, std::size_t index) {
   root["camera"]["min_range"] = m.camera_min_range;
   root["camera"]["max_range"] = m.camera_max_range;
   root["camera"]["noise"] = m.camera_noise;
-  root["camera"]["seed"] = r.id + 1;
+  root["camera"]["seed"] = m.seed * 1000 + r.id + 1;
   root["gmm"]["components"] = m.components;
   root["gmm"]["max_iterations"] = m.max_iterations;
+  root["gmm"]["seed"] = m.seed * 1000 + r.id + 1;
   root["keyframes"]["lambda"] = m.lambda;
   YAML::Node size(YAML::NodeType::Sequence);
   for (double s : m.grid_size_m) size.push_back(s);

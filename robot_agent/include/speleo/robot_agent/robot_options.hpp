@@ -26,7 +26,7 @@
 /// # input: {kind: explore, world: ..., start: [x, y, z, yaw], duration_s: 60}  # ... or by itself
 /// # planner: {budget: 200, priority: 0}   # explore only (speleo/planning/planner_yaml.hpp)
 /// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10.0, noise: true, seed: 1}
-/// gmm: {components: 100, max_iterations: 30}
+/// gmm: {components: 100, max_iterations: 30}   # + seed: EM seed (default id + 1)
 /// keyframes: {lambda: 0.6}
 /// grid: {size_m: [40, 40, 12], resolution: 0.2, record_own_only: false, max_range: 10.0}
 /// dds: {domain_id: 0, transport: udp, link_budget: {bytes_per_period: 3125, period_ms: 100}}
@@ -126,6 +126,7 @@ struct RobotOptions {
   CameraSettings camera;
   int components = 100;     ///< K
   int max_iterations = 30;  ///< EM iteration cap per frame (docs/benchmarks.md: GMM fitting)
+  std::uint64_t em_seed = 1;  ///< `gmm: {seed}`, default the robot's id + 1
   double lambda = 0.6;      ///< keyframe overlap threshold
   LocalGridOptions grid;
   qos::ParticipantOptions dds;  ///< domain, transport, link budget (name is set from the robot id)

@@ -32,6 +32,7 @@
 /// keyframes: {lambda: 0.6}
 /// grid: {size_m: [40, 40, 12], resolution: 0.2, max_range: 10, record_own_only: false}
 /// camera: {width: 320, height: 240, min_range: 0.1, max_range: 10, noise: true}
+/// seed: 0                      # robot ID's camera-noise and EM seeds: seed x 1000 + ID + 1
 /// robots:
 ///   - id: 1
 ///     start_transform: [x, y, z, roll, pitch, yaw]   # the robot's map frame in the mission frame
@@ -138,6 +139,8 @@ struct MissionSecurity {
 /// @brief The mission.
 struct MissionOptions {
   std::filesystem::path file;
+  /// `seed:` robot ID's camera-noise and EM seeds are seed x 1000 + ID + 1 (default 0: ID + 1).
+  std::uint64_t seed = 0;
   std::string name = "mission";
   double duration_s = 60.0;
   bool stop_when_settled = true;
