@@ -124,10 +124,10 @@ struct RobotOptions {
   std::vector<PeerOptions> peers;
   InputOptions input;
   CameraSettings camera;
-  int components = 100;     ///< K
-  int max_iterations = 30;  ///< EM iteration cap per frame (docs/benchmarks.md: GMM fitting)
+  int components = 100;       ///< K
+  int max_iterations = 30;    ///< EM iteration cap per frame (docs/benchmarks.md: GMM fitting)
   std::uint64_t em_seed = 1;  ///< `gmm: {seed}`, default the robot's id + 1
-  double lambda = 0.6;      ///< keyframe overlap threshold
+  double lambda = 0.6;        ///< keyframe overlap threshold
   LocalGridOptions grid;
   qos::ParticipantOptions dds;  ///< domain, transport, link budget (name is set from the robot id)
   /// `dds.stall_timeout_s`, method gmm: the peer keyframe reader is recreated when a peer's status reports
