@@ -124,17 +124,39 @@ bool KeyframePublisher::publish(const gmm::KeyframeGmm& kf) {
 
 bool KeyframePublisher::publish_message(const speleo::Keyframe& msg) {
   next_sequence_ = msg.sequence_number() + 1;
-  if (outbox_) {
-    std::string error;
-    if (outbox_->append(msg, error)) {
-      outbox_records_ = outbox_->records();
-    } else if (outbox_failures_++ == 0) {  // published anyway: better sent than held back; said once
-      std::cerr << "keyframe outbox: " << error << " (keyframe " << msg.sequence_number()
-                << " published without it; further failures only counted)" << std::endl;
-    }
+  if (!outbox_) {
+    history_.push_back(msg);
+    return enqueue_or_write(msg);
   }
-  history_.push_back(msg);
-  return enqueue_or_write(msg);
+  held_.push_back(msg);
+  return release_held();
+}
+
+bool KeyframePublisher::release_held() {
+  bool written = true;
+  while (!held_.empty()) {
+    const speleo::Keyframe& msg = held_.front();
+    std::string error;
+    const KeyframeOutbox::Durability d = outbox_->make_durable(msg, error);
+    if (d == KeyframeOutbox::Durability::kNone) {  // its number could be used again: it must not go out
+      if (outbox_holds_++ == 0)
+        std::cerr << "keyframe outbox: " << error << " (keyframe " << msg.sequence_number()
+                  << " held back until its number can be made durable; further holds only counted)"
+                  << std::endl;
+      held_now_ = held_.size();
+      return false;
+    }
+    if (d == KeyframeOutbox::Durability::kClaimed && outbox_failures_++ == 0)  // sent without its record
+      std::cerr << "keyframe outbox: " << error << " (keyframe " << msg.sequence_number()
+                << " published with its number claimed, not replayable; further failures only counted)"
+                << std::endl;
+    outbox_records_ = outbox_->records();
+    history_.push_back(msg);
+    written = enqueue_or_write(msg) && written;
+    held_.pop_front();
+  }
+  held_now_ = 0;
+  return written;
 }
 
 const std::vector<speleo::Keyframe>& KeyframePublisher::replayed() const {
@@ -225,6 +247,8 @@ KeyframePublisherStats KeyframePublisher::stats() const {
   s.replayed = replayed_;
   s.outbox_records = outbox_records_;
   s.outbox_failures = outbox_failures_;
+  s.outbox_holds = outbox_holds_;
+  s.held = held_now_;
   s.writer_renewals = renewals_;
   s.rewritten = rewritten_;
   if (pacer_) {

@@ -116,20 +116,20 @@ TEST(KeyframeOutbox, ACorruptRecordEndsTheReadThereAndEverythingAfterIsDropped) 
   const auto path = dir / "outbox.sgo";
   write_n(path, 3);
   const std::vector<speleo::Keyframe> one = read_outbox(path, 3);
-  // Header 16 bytes, then record 0 (8 + L0 bytes): a byte inside record 1's payload.
+  // Header 48 bytes, then record 0 (8 + L0 bytes): a byte inside record 1's payload.
   std::ifstream in(path, std::ios::binary);
-  in.seekg(16);
+  in.seekg(48);
   unsigned char len[4];
   in.read(reinterpret_cast<char*>(len), 4);
   const std::uint64_t l0 =
       len[0] | (len[1] << 8) | (len[2] << 16) | (static_cast<std::uint64_t>(len[3]) << 24);
-  flip_byte(path, 16 + 8 + l0 + 8 + 20);
+  flip_byte(path, 48 + 8 + l0 + 8 + 20);
   OutboxReadReport report;
   const std::vector<speleo::Keyframe> back = read_outbox(path, 3, &report);
   ASSERT_EQ(back.size(), 1u);
   expect_same(back[0], one[0]);
   EXPECT_EQ(report.tail_problem, "CRC mismatch");
-  EXPECT_EQ(std::filesystem::file_size(path), 16 + 8 + l0);
+  EXPECT_EQ(std::filesystem::file_size(path), 48 + 8 + l0);
 }
 
 TEST(KeyframeOutbox, AnotherRobotsOutboxOrAnotherFileIsRefusedNamingIt) {

@@ -40,7 +40,10 @@ struct KeyframePublisherOptions {
   qos::WireCost wire_cost;
   /// When set, the durable outbox file (keyframe_outbox.hpp): every message is appended there before it is
   /// written to DDS; at construction the records already in it are written again (a restart) and the
-  /// sequence numbers continue after the highest. Empty: no outbox.
+  /// sequence numbers continue after the highest record or claim. A message whose append fails goes out
+  /// once its number is claimed in the outbox; one whose number cannot be made durable either is held back
+  /// (in order, with those after it) and retried at the next publish, so no number is ever used twice.
+  /// Empty: no outbox.
   std::filesystem::path outbox;
 };
 
@@ -55,7 +58,9 @@ struct KeyframePublisherStats {
   bool shaped = false;                 ///< the writer's datagrams go through the participant's shaper
   std::uint64_t replayed = 0;          ///< outbox records written again at start (counted in published too)
   std::uint64_t outbox_records = 0;    ///< records in the outbox now
-  std::uint64_t outbox_failures = 0;   ///< appends that failed (the sample was still written to DDS)
+  std::uint64_t outbox_failures = 0;   ///< appends that failed, the number claimed instead (sample written)
+  std::uint64_t outbox_holds = 0;      ///< times a sample was held back: neither appended nor claimed
+  std::uint64_t held = 0;              ///< samples held back now (not yet handed to DDS)
   std::uint64_t writer_renewals = 0;   ///< renew_writer() calls that made a new writer
   std::uint64_t rewritten = 0;         ///< samples written again by those renewals (not in published)
   qos::WriterEvents events;
@@ -79,7 +84,8 @@ class KeyframePublisher {
   [[nodiscard]] bool publish(const gmm::KeyframeGmm& kf);
   /// @brief Writes a prepared message as is (robot id and sequence number are the caller's), appended to the
   /// outbox first when there is one. Paced: queues it and returns true; a failed write is then counted in
-  /// stats().write_failures.
+  /// stats().write_failures. false too when the outbox could make neither its record nor its number
+  /// durable: it is held back (stats().held), and goes out first at a later call that can.
   [[nodiscard]] bool publish_message(const speleo::Keyframe& msg);
 
   /// The outbox records written again at construction, in order (empty without an outbox, or once
@@ -128,8 +134,14 @@ class KeyframePublisher {
   std::atomic<std::uint64_t> replayed_{0};
   std::atomic<std::uint64_t> outbox_records_{0};
   std::atomic<std::uint64_t> outbox_failures_{0};
+  std::atomic<std::uint64_t> outbox_holds_{0};
+  std::atomic<std::uint64_t> held_now_{0};
+  std::deque<speleo::Keyframe> held_;  // numbered, not yet durable, so not handed out (publishing thread's)
 
   void open_outbox();  ///< opens options_.outbox and writes its records again
+  /// Hands held_ to DDS in order while each one's number can be made durable; whether all went and were
+  /// written.
+  [[nodiscard]] bool release_held();
   [[nodiscard]] eprosima::fastdds::dds::DataWriter* create_writer();  ///< on topic_, with listener_
   void shape(const eprosima::fastdds::dds::DataWriter* writer);       ///< registers it with shaper_
   [[nodiscard]] bool enqueue_or_write(const speleo::Keyframe& msg);
