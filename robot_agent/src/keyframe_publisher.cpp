@@ -189,7 +189,7 @@ void KeyframePublisher::send_loop() {
     lock.unlock();
     if (shaper_ != nullptr) {
       write_shaped(msg);
-    } else {
+    } else if (wait_for_matched_reader()) {
       // The slot is on the pacer's clock; the wait is bounded by the queue ahead, not by luck.
       (void)pacer_->wait_for_slot(options_.wire_cost.of(speleo::Keyframe::getCdrSerializedSize(msg) + 4));
       (void)write_now(msg);  // counted either way
@@ -197,6 +197,20 @@ void KeyframePublisher::send_loop() {
     lock.lock();
     sending_ = false;
     queue_cv_.notify_all();
+  }
+}
+
+bool KeyframePublisher::wait_for_matched_reader() {
+  for (;;) {
+    {
+      const std::lock_guard lock(writer_mutex_);
+      PublicationMatchedStatus status;
+      if (writer_->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
+          status.current_count > 0)
+        return true;
+    }
+    std::unique_lock lock(queue_mutex_);  // woken at once by the destructor
+    if (queue_cv_.wait_for(lock, std::chrono::milliseconds(20), [this] { return stop_; })) return false;
   }
 }
 

@@ -16,13 +16,15 @@ struct PublishKeyframesOptions {
   CommonOptions common;
   std::size_t count = 20;
   int components = 100;
-  bool compact = false;         ///< also send the compact encoding
-  double rate_hz = 0.0;         ///< 0 = as fast as write() returns
-  int wait_readers = 0;         ///< readers to wait for before writing (0 = write at once)
-  double wait_s = 15.0;         ///< bound on waiting for readers and acknowledgements
-  std::filesystem::path dump;   ///< what was written, one line per keyframe (the oracle)
-  std::filesystem::path ready;  ///< written once everything is written (and acknowledged, if readers)
-  double hold_s = 0.0;          ///< then stay alive this long, or until SIGTERM/SIGINT
+  bool compact = false;           ///< also send the compact encoding
+  double rate_hz = 0.0;           ///< 0 = as fast as write() returns
+  int wait_readers = 0;           ///< readers to wait for before writing (0 = write at once)
+  double wait_s = 15.0;           ///< bound on waiting for readers and acknowledgements
+  std::filesystem::path dump;     ///< what was written, one line per keyframe (the oracle)
+  std::filesystem::path ready;    ///< written once everything is written (and acknowledged, if readers)
+  std::filesystem::path started;  ///< written once the publisher exists (its outbox replayed or queued)
+  std::filesystem::path outbox;   ///< KeyframePublisherOptions::outbox (a restart replays what it holds)
+  double hold_s = 0.0;            ///< then stay alive this long, or until SIGTERM/SIGINT
   /// When > 0: publish through a flow controller of this many bytes per link_budget_period_ms (the robot's
   /// link budget, qos::use_link_budget), asynchronously.
   std::uint32_t link_budget_bytes = 0;

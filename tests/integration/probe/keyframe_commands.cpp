@@ -87,7 +87,9 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   popt.use_link_budget = o.link_budget_bytes > 0;
   popt.pacing = pacing;
   popt.wire_cost = wire_cost;
+  popt.outbox = o.outbox;
   KeyframePublisher publisher(participant, popt);
+  if (!o.started.empty()) write_file_atomically(o.started, "{}");
 
   nlohmann::json report = {{"role", "publish-keyframes"}, {"transport", o.common.transport}};
   if (o.wait_readers > 0 && !publisher.wait_for_readers(o.wait_readers, seconds(o.wait_s))) {
@@ -111,6 +113,7 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   const bool acked = o.wait_readers == 0 || publisher.wait_for_acknowledgments(seconds(o.wait_s));
   const robot_agent::KeyframePublisherStats s = publisher.stats();
   report["written"] = s.keyframes_published;
+  report["replayed"] = s.replayed;
   report["bytes"] = s.bytes_published;
   report["write_failures"] = s.write_failures;
   report["acknowledged"] = acked;

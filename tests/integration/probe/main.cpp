@@ -34,6 +34,9 @@ int main(int argc, char** argv) {
   pub->add_option("--wait-s", pk.wait_s);
   pub->add_option("--dump", pk.dump);
   pub->add_option("--ready-file", pk.ready);
+  pub->add_option("--started-file", pk.started,
+                  "written once the publisher exists (an outbox's replay queued)");
+  pub->add_option("--outbox", pk.outbox, "the robot's durable outbox: replayed at start, appended to");
   pub->add_option("--hold-s", pk.hold_s);
   pub->add_option("--link-budget-bytes", pk.link_budget_bytes, "0 = no flow controller");
   pub->add_option("--link-budget-period-ms", pk.link_budget_period_ms);

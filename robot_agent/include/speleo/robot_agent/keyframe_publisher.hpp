@@ -32,7 +32,8 @@ struct KeyframePublisherOptions {
   /// participant's options to carry a link budget.
   bool use_link_budget = false;
   /// When set, samples are paced in front of the writer (qos::LinkPacer, issue 4): publish_message() queues
-  /// the sample and a sender thread writes it once its wire cost (wire_cost) fits the budget. The Fast DDS
+  /// the sample and a sender thread writes it once a reader is matched and its wire cost (wire_cost) fits
+  /// the budget (a restart's replay and a renewal's history go the same way, in order). The Fast DDS
   /// flow controller, if used, is then only a hard bound above the pacer. When the participant has a link
   /// shaper (qos::Participant::shaper(), pacing.shape_datagrams), the writer's datagrams are shaped instead
   /// and the sender thread only writes the next sample once the shaper's backlog is down to a few datagrams.
@@ -147,6 +148,11 @@ class KeyframePublisher {
   [[nodiscard]] bool enqueue_or_write(const speleo::Keyframe& msg);
   [[nodiscard]] bool write_now(const speleo::Keyframe& msg);
   void send_loop();
+  /// Paced, whole samples: waits until the current writer has a matched reader (false: stopping). A sample
+  /// written while none is would be sent later with every other such sample in one burst at the flow
+  /// controller's rate (the transient-local history a reader gets when it matches): a restart's replay,
+  /// a renewed writer's history.
+  [[nodiscard]] bool wait_for_matched_reader();
   /// Shaped: waits until the shaper holds at most a few datagrams, writes @p msg, and waits until its
   /// datagrams reached the shaper (at most 200 ms: none go out without a matched reader).
   void write_shaped(const speleo::Keyframe& msg);
