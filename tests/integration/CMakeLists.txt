@@ -40,7 +40,8 @@ speleo_discover_tests(test_explore_dds LABELS integration explore TIMEOUT 180)
 add_executable(test_robot_restart "${CMAKE_CURRENT_SOURCE_DIR}/restart/robot_restart_test.cpp")
 target_link_libraries(test_robot_restart PRIVATE speleo_test_support GTest::gtest_main speleo::robot_agent
                                                  speleo::mothership_core nlohmann_json::nlohmann_json speleo_warnings)
-target_sources(test_robot_restart PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/child_process.cpp")
+target_sources(test_robot_restart PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/child_process.cpp"
+                                          "${CMAKE_CURRENT_SOURCE_DIR}/restart/outbox_journal_oracle.cpp")
 target_include_directories(test_robot_restart PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 add_dependencies(test_robot_restart speleo-robot speleo-mothership)
 speleo_discover_tests(test_robot_restart LABELS integration fault TIMEOUT 240)

@@ -29,9 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "child_process.hpp"
-#include "speleo/idl/keyframe_message.hpp"
-#include "speleo/mothership/journal.hpp"
-#include "speleo/robot_agent/keyframe_outbox.hpp"
+#include "outbox_journal_oracle.hpp"
 #include "test_env.hpp"
 
 namespace speleo::test {
@@ -178,36 +176,12 @@ TEST(RobotRestart, KillNineAndRestartLosesNoPublishedKeyframeAndTheMothershipHol
   EXPECT_GT(final_stats["keyframes_replayed"].get<std::uint64_t>(),
             run2["keyframes_replayed"].get<std::uint64_t>());
 
-  // The robot's record: sequence numbers 0 .. n-1, each once (they continued across both restarts).
-  robot_agent::OutboxReadReport report;
-  const std::vector<speleo::Keyframe> outbox =
-      robot_agent::read_outbox(dir / "robot" / "outbox.sgo", 1, &report);
-  EXPECT_EQ(report.tail_problem, "");
-  ASSERT_EQ(outbox.size(), total);
-  std::map<std::uint64_t, const speleo::Keyframe*> sent;
-  for (const speleo::Keyframe& k : outbox) EXPECT_TRUE(sent.emplace(k.sequence_number(), &k).second);
-  ASSERT_EQ(sent.size(), total);
-  EXPECT_EQ(sent.rbegin()->first, total - 1) << "a gap in the robot's sequence numbers";
+  // The robot's record against the mothership's journal: 0 .. n-1, each once, fused once, same stamps.
+  const OutboxAgainstJournal held_vs_sent =
+      expect_journal_holds_outbox_once(dir / "robot" / "outbox.sgo", 1, dir / "mothership" / "journal.sgj");
+  EXPECT_EQ(held_vs_sent.published, total);
   EXPECT_GE(total, run2["outbox"]["records"].get<std::uint64_t>() + 1) << "run 3 published nothing new";
-
-  // The mothership's journal: exactly that set, each once, the same stamps and mixtures.
-  std::map<std::uint64_t, mothership::JournalRecord> fused;
-  const mothership::Journal journal(dir / "mothership" / "journal.sgj", false,
-                                    [&](const mothership::JournalRecord& r) {
-                                      EXPECT_EQ(r.robot_id, 1u);
-                                      EXPECT_TRUE(fused.emplace(r.sequence_number, r).second)
-                                          << "keyframe " << r.sequence_number << " journalled twice";
-                                    });
-  EXPECT_EQ(journal.replay_report().tail_problem, "");
-  ASSERT_EQ(fused.size(), sent.size());
-  for (const auto& [seq, msg] : sent) {
-    const auto it = fused.find(seq);
-    ASSERT_NE(it, fused.end()) << "keyframe " << seq << " published but never fused";
-    EXPECT_EQ(it->second.stamp_ns, msg->stamp_ns()) << seq;
-    const idl::KeyframeCheck check = idl::from_message(*msg);
-    ASSERT_TRUE(check.ok()) << check.error;
-    EXPECT_EQ(it->second.keyframe.mixture.size(), check.value->keyframe.mixture.size()) << seq;
-  }
+  const std::set<std::uint64_t>& fused = held_vs_sent.fused;
   // Run 1's keyframes reached the mothership only through the outbox; the re-published ones were dropped.
   for (std::uint64_t s = 0; s < published(at_kill1); ++s) EXPECT_TRUE(fused.count(s)) << s;
   const Json last = read_json(summary);
