@@ -45,3 +45,16 @@ target_sources(test_robot_restart PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/child_pro
 target_include_directories(test_robot_restart PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 add_dependencies(test_robot_restart speleo-robot speleo-mothership)
 speleo_discover_tests(test_robot_restart LABELS integration fault TIMEOUT 240)
+
+# speleo-mission run restarts a dead robot (restart/mission_restart_test.cpp, issue 9, labels fault and
+# integration): the launcher's robot killed with SIGKILL, its restart checked with the same oracle; domains
+# 206-207.
+add_executable(test_mission_restart "${CMAKE_CURRENT_SOURCE_DIR}/restart/mission_restart_test.cpp"
+                                    "${CMAKE_CURRENT_SOURCE_DIR}/restart/outbox_journal_oracle.cpp"
+                                    "${CMAKE_CURRENT_SOURCE_DIR}/child_process.cpp")
+target_link_libraries(test_mission_restart PRIVATE speleo_test_support GTest::gtest_main speleo::robot_agent
+                                                   speleo::mothership_core speleo::mission nlohmann_json::nlohmann_json
+                                                   speleo_warnings)
+target_include_directories(test_mission_restart PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(test_mission_restart speleo-mission speleo-robot speleo-mothership)
+speleo_discover_tests(test_mission_restart LABELS integration fault TIMEOUT 240)

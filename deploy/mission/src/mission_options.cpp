@@ -39,6 +39,16 @@ using io::yaml::Fields;
   return o;
 }
 
+[[nodiscard]] RestartPolicy read_restart(const Fields& parent, RestartPolicy policy) {
+  if (!parent.has("restart")) return policy;
+  const Fields f = parent.child("restart");
+  f.only({"on_failure", "max_restarts", "delay_s"});
+  policy.on_failure = f.boolean("on_failure", policy.on_failure);
+  policy.max_restarts = static_cast<std::uint32_t>(f.integer("max_restarts", policy.max_restarts, 0, 1000));
+  policy.delay_s = f.number("delay_s", policy.delay_s, 0.0, 3600.0);
+  return policy;
+}
+
 void read_input(const Fields& in, const MissionOptions& m, const std::string& world, bool skip_missing,
                 MissionRobot& r) {
   r.input_kind = in.text("kind", "", true);
@@ -178,25 +188,11 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const YAML::Node root = io::yaml::load_yaml_file(path);
   const Fields top(path, root, "");
   if (!root.IsMap()) top.fail("", "expected a mapping at the top level");
-  top.only({"mission",
-            "duration_s",
-            "stop_when_settled",
-            "stop_timeout_s",
-            "world",
-            "skip_missing",
-            "dds",
-            "link_budget",
-            "gmm",
-            "keyframes",
-            "grid",
-            "camera",
-            "robots",
-            "mothership",
-            "relay",
-            "hosts",
-            "method",
-            "baseline",
-            "planner",
+  top.only({"mission",     "duration_s", "stop_when_settled", "stop_timeout_s",
+            "restart",     "world",      "skip_missing",      "dds",
+            "link_budget", "gmm",        "keyframes",         "grid",
+            "camera",      "robots",     "mothership",        "relay",
+            "hosts",       "method",     "baseline",          "planner",
             "coverage_log"});
   MissionOptions m;
   m.file = path;
@@ -205,6 +201,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   m.duration_s = top.number("duration_s", m.duration_s, 1.0, 86400.0);
   m.stop_when_settled = top.boolean("stop_when_settled", m.stop_when_settled);
   m.stop_timeout_s = top.number("stop_timeout_s", m.stop_timeout_s, 0.1, 600.0);
+  m.restart = read_restart(top, m.restart);
   const std::string world = top.text("world", "");
   const bool skip_missing = top.boolean("skip_missing", false);
 
@@ -296,7 +293,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   for (std::size_t i = 0; i < robots.size(); ++i) {
     const Fields f(path, robots[i], "robots[" + std::to_string(i) + "]");
     if (!robots[i].IsMap()) f.fail("", "expected a mapping");
-    f.only({"id", "start_transform", "start_delay_s", "link_budget", "input", "planner"});
+    f.only({"id", "start_transform", "start_delay_s", "link_budget", "input", "planner", "restart"});
     MissionRobot r;
     r.id = static_cast<std::uint32_t>(f.integer("id", 0, 0, UINT32_MAX, true));
     if (!ids.insert(r.id).second) f.fail("id", std::to_string(r.id) + " is used by another robot");
@@ -306,6 +303,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
     }
     std::copy(t.begin(), t.end(), r.start_transform.begin());
     r.start_delay_s = f.number("start_delay_s", 0.0, 0.0, 3600.0);
+    r.restart = read_restart(f, m.restart);
     r.link_budget = read_budget(f, "link_budget", budget);
     if (f.has("link_budget") && r.link_budget && r.link_budget->pacing &&
         m.method != baselines::MapMethod::kGmm)

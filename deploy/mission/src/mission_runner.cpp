@@ -56,7 +56,7 @@ struct Child {
 /// @p on_launcher_death: the signal the child gets when the launcher dies without stopping it (killed: a
 /// SIGKILL'd launcher would otherwise leave its robots and mothership running on their DDS domain).
 [[nodiscard]] Child start(const std::vector<std::string>& argv, const std::filesystem::path& log,
-                          int on_launcher_death = SIGTERM) {
+                          int on_launcher_death = SIGTERM, bool append_log = false) {
   std::vector<char*> args;
   for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
@@ -67,7 +67,7 @@ struct Child {
   if (c.pid == 0) {
     prctl(PR_SET_PDEATHSIG, on_launcher_death);  // kept across execv (and ip netns exec's own exec)
     if (getppid() != launcher) _exit(127);       // the launcher died before the line above
-    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | (append_log ? O_APPEND : O_TRUNC), 0644);
     if (fd >= 0) {
       dup2(fd, STDOUT_FILENO);
       dup2(fd, STDERR_FILENO);
@@ -132,6 +132,52 @@ void make_pki(const MissionOptions& m, const std::filesystem::path& script,
 [[nodiscard]] bool robot_settled(const std::filesystem::path& dir) {
   const nlohmann::json j = nlohmann::json::parse(read_text(dir / "status.json"), nullptr, false);
   return j.is_object() && j.value("state", "") == "settled";
+}
+
+/// One robot's process over the mission: its current child, and the deaths it was restarted after.
+struct RobotProcess {
+  Child child;
+  bool started = false;
+  std::optional<Clock::time_point> restart_at;  ///< dead, to be started again then (RestartPolicy)
+  std::vector<int> earlier_exit_codes;          ///< of the deaths it was restarted after
+};
+
+/// Starts robot @p i of @p m (a restart: its log appended to, after a line saying so).
+void start_robot(const MissionOptions& m, const RunOptions& run, std::size_t i,
+                 const std::filesystem::path& dir, RobotProcess& p) {
+  const bool restart = p.started;
+  if (restart) {
+    std::ofstream(dir / "robot.log", std::ios::app)
+        << "--- speleo-mission: restart " << p.earlier_exit_codes.size() << " after exit "
+        << p.earlier_exit_codes.back() << " ---" << std::endl;
+  }
+  p.child = start(in_host(m, "robot" + std::to_string(m.robots[i].id),
+                          {run.robot_executable.string(), "--config", (dir / "robot.yaml").string(),
+                           "--output", dir.string()}),
+                  dir / "robot.log", SIGTERM, restart);
+  p.started = true;
+  p.restart_at.reset();
+}
+
+/// Robot @p i has exited (before the stop): schedules its restart when its policy allows one more, telling
+/// @p out. false: the mission must stop (robot_failed).
+[[nodiscard]] bool schedule_restart(const MissionRobot& r, const std::filesystem::path& dir, double now_s,
+                                    RobotProcess& p, std::ostream& out) {
+  const int code = *p.child.exit_code;
+  if (!r.restart.on_failure || p.earlier_exit_codes.size() >= r.restart.max_restarts) {
+    out << "  robot " << r.id << " exited " << code << " at " << now_s << " s"
+        << (r.restart.on_failure ? " after " + std::to_string(p.earlier_exit_codes.size()) + " restarts" : "")
+        << std::endl;
+    return false;
+  }
+  p.earlier_exit_codes.push_back(code);
+  p.restart_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                    std::chrono::duration<double>(r.restart.delay_s));
+  std::filesystem::remove(dir / "status.json");  // the dead run's state is not the new one's
+  out << "  robot " << r.id << " exited " << code << " at " << now_s << " s; restart "
+      << p.earlier_exit_codes.size() << " of " << r.restart.max_restarts << " in " << r.restart.delay_s
+      << " s" << std::endl;
+  return true;
 }
 
 }  // namespace
@@ -220,29 +266,32 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       out << "  " << name << " started (pid " << services.back().second.pid << ")" << std::endl;
     }
   }
-  std::vector<Child> children(mission.robots.size());
-  std::vector<bool> started(mission.robots.size(), false);
+  std::vector<RobotProcess> procs(mission.robots.size());
   const auto t0 = Clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   out << "mission " << mission.name << ": " << mission.robots.size() << " robots, domain "
       << mission.domain_id << ", " << mission.transport << ", at most " << duration_s << " s" << std::endl;
   while (true) {
-    for (std::size_t i = 0; i < children.size(); ++i) {
-      if (!started[i] && elapsed() >= mission.robots[i].start_delay_s) {
-        children[i] = start(in_host(mission, "robot" + std::to_string(mission.robots[i].id),
-                                    {run.robot_executable.string(), "--config",
-                                     (dirs[i] / "robot.yaml").string(), "--output", dirs[i].string()}),
-                            dirs[i] / "robot.log");
-        started[i] = true;
-        out << "  robot " << mission.robots[i].id << " started (pid " << children[i].pid << ") at "
-            << elapsed() << " s" << std::endl;
+    for (std::size_t i = 0; i < procs.size(); ++i) {
+      RobotProcess& p = procs[i];
+      const bool due = p.started ? p.restart_at && Clock::now() >= *p.restart_at
+                                 : elapsed() >= mission.robots[i].start_delay_s;
+      if (due) {
+        start_robot(mission, run, i, dirs[i], p);
+        out << "  robot " << mission.robots[i].id
+            << (p.earlier_exit_codes.empty() ? " started" : " restarted") << " (pid " << p.child.pid
+            << ") at " << elapsed() << " s" << std::endl;
       }
-      children[i].poll();
+      p.child.poll();
     }
     bool failed = false, settled = true;
-    for (std::size_t i = 0; i < children.size(); ++i) {
-      if (children[i].exit_code) failed = true;  // a robot only exits when told to
-      if (!started[i] || !robot_settled(dirs[i])) settled = false;
+    for (std::size_t i = 0; i < procs.size(); ++i) {
+      RobotProcess& p = procs[i];
+      // A robot only exits when told to: a death is a failure, unless its restart policy starts it again.
+      if (p.child.exit_code && !p.restart_at &&
+          !schedule_restart(mission.robots[i], dirs[i], elapsed(), p, out))
+        failed = true;
+      if (!p.started || p.restart_at || !robot_settled(dirs[i])) settled = false;
     }
     if (failed) {
       outcome.stop_reason = "robot_failed";
@@ -263,8 +312,12 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the polling period
   }
   outcome.all_settled = true;
-  for (std::size_t i = 0; i < children.size(); ++i) {
-    if (!started[i] || !robot_settled(dirs[i])) outcome.all_settled = false;
+  std::vector<Child> children;
+  std::vector<bool> started;
+  for (std::size_t i = 0; i < procs.size(); ++i) {
+    if (!procs[i].started || procs[i].restart_at || !robot_settled(dirs[i])) outcome.all_settled = false;
+    children.push_back(procs[i].child);
+    started.push_back(procs[i].started);
   }
 
   // Stop: SIGTERM to all, then wait for each up to stop_timeout_s, then SIGKILL.
@@ -361,6 +414,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     r.id = mission.robots[i].id;
     r.exit_code = children[i].exit_code.value_or(-1);
     r.killed = killed[i];
+    r.restarts = static_cast<std::uint32_t>(procs[i].earlier_exit_codes.size());
     r.settled = started[i] && robot_settled(dirs[i]);
     const nlohmann::json stats = nlohmann::json::parse(read_text(dirs[i] / "stats.json"), nullptr, false);
     r.stats_ok = stats.is_object();
@@ -381,8 +435,14 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       r.problem =
           "exit code " + std::to_string(r.exit_code) + " (see " + (dirs[i] / "robot.log").string() + ")";
     }
-    nlohmann::json jr = {{"id", r.id},         {"exit_code", r.exit_code}, {"settled", r.settled},
-                         {"killed", r.killed}, {"problem", r.problem},     {"dir", dirs[i].string()}};
+    nlohmann::json jr = {{"id", r.id},
+                         {"exit_code", r.exit_code},
+                         {"settled", r.settled},
+                         {"killed", r.killed},
+                         {"problem", r.problem},
+                         {"dir", dirs[i].string()},
+                         {"restarts", r.restarts},
+                         {"earlier_exit_codes", procs[i].earlier_exit_codes}};
     if (r.stats_ok) {
       for (const std::string& f : required_stats_fields()) jr[f] = stats[f];
       if (stats.contains("cpu")) jr["cpu_share"] = stats["cpu"].value("input_share", 0.0);

@@ -9,6 +9,8 @@
 /// duration_s: 60               # upper bound of the run (speleo-mission --duration overrides)
 /// stop_when_settled: true      # stop early once every robot is settled (input done, peers applied)
 /// stop_timeout_s: 10           # SIGTERM -> wait this long -> SIGKILL
+/// restart: {on_failure: false, max_restarts: 3, delay_s: 1}   # a robot that dies is started again
+/// #   (RestartPolicy; robots[i].restart overrides key by key)
 /// world: procedural:seed=7     # default world of flight inputs (relative paths: from this file's folder)
 /// skip_missing: false          # SDF worlds: load the rest when a model is missing
 /// dds: {domain_id: 40, transport: udp}          # udp (loopback) or shm
@@ -76,6 +78,18 @@ struct LinkBudgetOptions {
   std::optional<io::yaml::PacingFields> pacing;
 };
 
+/// @brief `restart:` what speleo-mission run does when a robot process dies before the mission stops it (a
+/// crash, kill -9): mission-level, and per robot (`robots[i].restart`, its keys over the mission's).
+/// ```yaml
+/// restart: {on_failure: true, max_restarts: 3, delay_s: 1}
+/// ```
+/// A restarted robot runs on the same folder: it replays its outbox and numbers on (keyframe_outbox.hpp).
+struct RestartPolicy {
+  bool on_failure = false;  ///< restart a dead robot; false: its death stops the mission (robot_failed)
+  std::uint32_t max_restarts = 3;  ///< restarts of one robot over the mission; one more death stops it
+  double delay_s = 1.0;            ///< from the death being noticed to the new start
+};
+
 /// @brief One robot of the mission.
 struct MissionRobot {
   std::uint32_t id = 0;
@@ -97,6 +111,7 @@ struct MissionRobot {
   double time_scale = 1.0;
   std::string planner_yaml;  ///< the robot's `planner:` mapping (mission's, then its own keys), validated
   int priority = 0;          ///< its planner's priority (peers are told it)
+  RestartPolicy restart;     ///< the mission's restart:, with the robot's own keys over it
 };
 
 /// @brief The mothership (speleo-mothership) of the mission: the `mothership:` section, every field optional.
@@ -139,6 +154,7 @@ struct MissionOptions {
   double duration_s = 60.0;
   bool stop_when_settled = true;
   double stop_timeout_s = 10.0;
+  RestartPolicy restart;  ///< `restart:` every robot's, unless it has its own
   std::uint32_t domain_id = 0;
   std::string transport = "udp";
   /// `dds.peer_stall_timeout_s`: each robot's dds.stall_timeout_s (robot_options.hpp; 0: off)

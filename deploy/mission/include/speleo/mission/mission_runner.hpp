@@ -34,11 +34,12 @@ struct RunOptions {
 /// @brief What happened to one robot.
 struct RobotOutcome {
   std::uint32_t id = 0;
-  int exit_code = -1;     ///< 128 + signal when killed
-  bool settled = false;   ///< it reported settled before the stop
-  bool killed = false;    ///< needed SIGKILL
-  bool stats_ok = false;  ///< stats.json present with the required fields
-  std::string problem;    ///< why it counts as failed (empty when fine)
+  int exit_code = -1;          ///< 128 + signal when killed
+  bool settled = false;        ///< it reported settled before the stop
+  bool killed = false;         ///< needed SIGKILL
+  bool stats_ok = false;       ///< stats.json present with the required fields
+  std::uint32_t restarts = 0;  ///< times it died and was started again (MissionRobot::restart)
+  std::string problem;         ///< why it counts as failed (empty when fine)
 };
 
 /// @brief The outcome of a mission run.
