@@ -76,6 +76,7 @@ std::size_t KeyframePublisher::renew_writer() {
     if (publisher_->delete_datawriter(writer_) != ReturnCode_t::RETCODE_OK)
       std::cerr << "keyframe publisher: the old data writer could not be deleted" << std::endl;
     writer_ = fresh;
+    first_match_.reset();  // the new writer's first match settles again (wait_for_matched_reader)
   }
   if (pacer_) {
     // Every sample still queued is in history_ too: the whole history goes out again, in order, once.
@@ -201,16 +202,30 @@ void KeyframePublisher::send_loop() {
 }
 
 bool KeyframePublisher::wait_for_matched_reader() {
+  // The reader's side of a match may lag the writer's by a few milliseconds: a sample written in between is
+  // dropped there and repaired (its bytes twice on the link). So a new writer's first match is given a
+  // quarter of a second (2.5 heartbeat periods) before the first release.
+  constexpr auto kSettle = std::chrono::milliseconds(250);
   for (;;) {
+    std::optional<std::chrono::steady_clock::time_point> release_at;
     {
       const std::lock_guard lock(writer_mutex_);
       PublicationMatchedStatus status;
       if (writer_->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
-          status.current_count > 0)
-        return true;
+          status.current_count > 0) {
+        if (settled_writer_ == writer_) return true;
+        if (!first_match_) first_match_ = std::chrono::steady_clock::now();
+        release_at = *first_match_ + kSettle;
+        if (std::chrono::steady_clock::now() >= *release_at) {
+          settled_writer_ = writer_;
+          first_match_.reset();
+          return true;
+        }
+      }
     }
     std::unique_lock lock(queue_mutex_);  // woken at once by the destructor
-    if (queue_cv_.wait_for(lock, std::chrono::milliseconds(20), [this] { return stop_; })) return false;
+    const auto until = release_at.value_or(std::chrono::steady_clock::now() + std::chrono::milliseconds(20));
+    if (queue_cv_.wait_until(lock, until, [this] { return stop_; })) return false;
   }
 }
 

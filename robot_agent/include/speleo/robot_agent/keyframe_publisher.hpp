@@ -123,6 +123,10 @@ class KeyframePublisher {
   bool written_any_ = false;        // under writer_mutex_: a sample was written,
   std::uint64_t last_written_ = 0;  // and the highest sequence number written (rewrites are not published)
   std::vector<speleo::Keyframe> history_;  // every message written, in order (the publishing thread's)
+  // Under writer_mutex_, for wait_for_matched_reader(): the writer whose first match has settled, and when
+  // the current writer was first seen matched.
+  const eprosima::fastdds::dds::DataWriter* settled_writer_ = nullptr;
+  std::optional<std::chrono::steady_clock::time_point> first_match_;
   std::atomic<std::uint64_t> renewals_{0};
   std::atomic<std::uint64_t> rewritten_{0};
   // Atomic so stats() may be read from another thread than the one publishing.
@@ -148,10 +152,11 @@ class KeyframePublisher {
   [[nodiscard]] bool enqueue_or_write(const speleo::Keyframe& msg);
   [[nodiscard]] bool write_now(const speleo::Keyframe& msg);
   void send_loop();
-  /// Paced, whole samples: waits until the current writer has a matched reader (false: stopping). A sample
-  /// written while none is would be sent later with every other such sample in one burst at the flow
-  /// controller's rate (the transient-local history a reader gets when it matches): a restart's replay,
-  /// a renewed writer's history.
+  /// Paced, whole samples: waits until the current writer has a matched reader, and 250 ms more after its
+  /// first match (false: stopping). A sample written while none is would be sent later with every other
+  /// such sample in one burst at the flow controller's rate (the transient-local history a reader gets when
+  /// it matches): a restart's replay, a renewed writer's history. One written in the first milliseconds of
+  /// a match may reach a reader that has not matched the writer yet, and go twice (dropped and repaired).
   [[nodiscard]] bool wait_for_matched_reader();
   /// Shaped: waits until the shaper holds at most a few datagrams, writes @p msg, and waits until its
   /// datagrams reached the shaper (at most 200 ms: none go out without a matched reader).
