@@ -24,7 +24,11 @@ struct PublishKeyframesOptions {
   std::filesystem::path ready;    ///< written once everything is written (and acknowledged, if readers)
   std::filesystem::path started;  ///< written once the publisher exists (its outbox replayed or queued)
   std::filesystem::path outbox;   ///< KeyframePublisherOptions::outbox (a restart replays what it holds)
-  double hold_s = 0.0;            ///< then stay alive this long, or until SIGTERM/SIGINT
+  /// A disk fault under the outbox from keyframe outbox_fault_after on: each publish runs under a file-size
+  /// limit (RLIMIT_FSIZE): "full" (the outbox's size then: appends fail, claims fit) or "read-only" (0).
+  std::string outbox_fault;
+  std::size_t outbox_fault_after = 0;
+  double hold_s = 0.0;  ///< then stay alive this long, or until SIGTERM/SIGINT
   /// When > 0: publish through a flow controller of this many bytes per link_budget_period_ms (the robot's
   /// link budget, qos::use_link_budget), asynchronously.
   std::uint32_t link_budget_bytes = 0;

@@ -1,7 +1,11 @@
 /// @file keyframe_commands.cpp
 /// @brief publish-keyframes and receive-keyframes: the keyframe path over real DDS.
 
+#include <sys/resource.h>
+
 #include <cmath>
+#include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <mutex>
@@ -55,6 +59,34 @@ namespace {
   return j;
 }
 
+/// While it lives, every file write of this process past @p bytes fails with EFBIG (SIGXFSZ ignored): the
+/// outbox's disk is full, or read-only at 0.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    if (::getrlimit(RLIMIT_FSIZE, &old_) != 0) throw std::runtime_error("getrlimit failed");
+    rlimit limit = old_;
+    limit.rlim_cur = bytes;
+    if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) throw std::runtime_error("setrlimit failed");
+  }
+  ~FileSizeLimit() { (void)::setrlimit(RLIMIT_FSIZE, &old_); }
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+ private:
+  rlimit old_{};
+};
+
+/// The limit --outbox-fault puts on publishing keyframe @p index, if any.
+[[nodiscard]] std::optional<rlim_t> fault_limit(const PublishKeyframesOptions& o, std::size_t index,
+                                                std::optional<rlim_t>& full_at) {
+  if (o.outbox_fault.empty() || index < o.outbox_fault_after) return std::nullopt;
+  if (o.outbox_fault == "read-only") return 0;
+  if (!full_at) full_at = static_cast<rlim_t>(std::filesystem::file_size(o.outbox));  // full from here
+  return full_at;
+}
+
 }  // namespace
 
 int publish_keyframes(const PublishKeyframesOptions& o) {
@@ -100,6 +132,7 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   const auto period = o.rate_hz > 0 ? std::chrono::nanoseconds(static_cast<std::int64_t>(1e9 / o.rate_hz))
                                     : std::chrono::nanoseconds(0);
   auto next = std::chrono::steady_clock::now();
+  std::optional<rlim_t> full_at;
   for (std::size_t i = 0; i < keyframes.size(); ++i) {
     if (period.count() > 0) {
       std::this_thread::sleep_until(next);  // pacing the publisher, not waiting for luck
@@ -107,13 +140,23 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
     }
     const speleo::Keyframe msg = idl::to_message(
         keyframes[i], {o.common.robot_id, publisher.next_sequence_number(), now_ns()}, popt.encoding);
-    if (publisher.publish_message(msg) && dump.is_open()) append_dump_line(dump, msg);
+    bool handed_out = false;
+    if (const std::optional<rlim_t> limit = fault_limit(o, i, full_at)) {
+      const FileSizeLimit fault(*limit);
+      handed_out = publisher.publish_message(msg);
+    } else {
+      handed_out = publisher.publish_message(msg);
+    }
+    if (handed_out && dump.is_open()) append_dump_line(dump, msg);
   }
   if (dump.is_open()) dump.close();
   const bool acked = o.wait_readers == 0 || publisher.wait_for_acknowledgments(seconds(o.wait_s));
   const robot_agent::KeyframePublisherStats s = publisher.stats();
   report["written"] = s.keyframes_published;
   report["replayed"] = s.replayed;
+  report["outbox_failures"] = s.outbox_failures;
+  report["outbox_holds"] = s.outbox_holds;
+  report["held"] = s.held;
   report["bytes"] = s.bytes_published;
   report["write_failures"] = s.write_failures;
   report["acknowledged"] = acked;

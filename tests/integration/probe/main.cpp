@@ -37,6 +37,9 @@ int main(int argc, char** argv) {
   pub->add_option("--started-file", pk.started,
                   "written once the publisher exists (an outbox's replay queued)");
   pub->add_option("--outbox", pk.outbox, "the robot's durable outbox: replayed at start, appended to");
+  pub->add_option("--outbox-fault", pk.outbox_fault, "full (appends fail) or read-only (nothing is written)")
+      ->check(CLI::IsMember({"full", "read-only"}));
+  pub->add_option("--outbox-fault-after", pk.outbox_fault_after, "keyframes published before the fault");
   pub->add_option("--hold-s", pk.hold_s);
   pub->add_option("--link-budget-bytes", pk.link_budget_bytes, "0 = no flow controller");
   pub->add_option("--link-budget-period-ms", pk.link_budget_period_ms);
