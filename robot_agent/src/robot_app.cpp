@@ -358,7 +358,8 @@ void RobotApp::process_frame(Frame& frame) {
   ++keyframes_made_;
   gmm::KeyframeGmm kf{fit.mixture.transformed(optical), optical};
   if (!keyframes_out_->publish(kf))
-    std::cerr << "robot " << options_.robot_id << ": keyframe write refused by DDS" << std::endl;
+    std::cerr << "robot " << options_.robot_id
+              << ": keyframe not written (refused by DDS, or held back by its outbox)" << std::endl;
   add_keyframe(kf, true, geometry::Pose(), kf);
 }
 
