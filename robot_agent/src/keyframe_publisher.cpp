@@ -76,6 +76,7 @@ std::size_t KeyframePublisher::renew_writer() {
     if (publisher_->delete_datawriter(writer_) != ReturnCode_t::RETCODE_OK)
       std::cerr << "keyframe publisher: the old data writer could not be deleted" << std::endl;
     writer_ = fresh;
+    first_match_.reset();  // the new writer's first match settles again (wait_for_matched_reader)
   }
   if (pacer_) {
     // Every sample still queued is in history_ too: the whole history goes out again, in order, once.
@@ -124,17 +125,39 @@ bool KeyframePublisher::publish(const gmm::KeyframeGmm& kf) {
 
 bool KeyframePublisher::publish_message(const speleo::Keyframe& msg) {
   next_sequence_ = msg.sequence_number() + 1;
-  if (outbox_) {
-    std::string error;
-    if (outbox_->append(msg, error)) {
-      outbox_records_ = outbox_->records();
-    } else if (outbox_failures_++ == 0) {  // published anyway: better sent than held back; said once
-      std::cerr << "keyframe outbox: " << error << " (keyframe " << msg.sequence_number()
-                << " published without it; further failures only counted)" << std::endl;
-    }
+  if (!outbox_) {
+    history_.push_back(msg);
+    return enqueue_or_write(msg);
   }
-  history_.push_back(msg);
-  return enqueue_or_write(msg);
+  held_.push_back(msg);
+  return release_held();
+}
+
+bool KeyframePublisher::release_held() {
+  bool written = true;
+  while (!held_.empty()) {
+    const speleo::Keyframe& msg = held_.front();
+    std::string error;
+    const KeyframeOutbox::Durability d = outbox_->make_durable(msg, error);
+    if (d == KeyframeOutbox::Durability::kNone) {  // its number could be used again: it must not go out
+      if (outbox_holds_++ == 0)
+        std::cerr << "keyframe outbox: " << error << " (keyframe " << msg.sequence_number()
+                  << " held back until its number can be made durable; further holds only counted)"
+                  << std::endl;
+      held_now_ = held_.size();
+      return false;
+    }
+    if (d == KeyframeOutbox::Durability::kClaimed && outbox_failures_++ == 0)  // sent without its record
+      std::cerr << "keyframe outbox: " << error << " (keyframe " << msg.sequence_number()
+                << " published with its number claimed, not replayable; further failures only counted)"
+                << std::endl;
+    outbox_records_ = outbox_->records();
+    history_.push_back(msg);
+    written = enqueue_or_write(msg) && written;
+    held_.pop_front();
+  }
+  held_now_ = 0;
+  return written;
 }
 
 const std::vector<speleo::Keyframe>& KeyframePublisher::replayed() const {
@@ -167,7 +190,7 @@ void KeyframePublisher::send_loop() {
     lock.unlock();
     if (shaper_ != nullptr) {
       write_shaped(msg);
-    } else {
+    } else if (wait_for_matched_reader()) {
       // The slot is on the pacer's clock; the wait is bounded by the queue ahead, not by luck.
       (void)pacer_->wait_for_slot(options_.wire_cost.of(speleo::Keyframe::getCdrSerializedSize(msg) + 4));
       (void)write_now(msg);  // counted either way
@@ -175,6 +198,34 @@ void KeyframePublisher::send_loop() {
     lock.lock();
     sending_ = false;
     queue_cv_.notify_all();
+  }
+}
+
+bool KeyframePublisher::wait_for_matched_reader() {
+  // The reader's side of a match may lag the writer's by a few milliseconds: a sample written in between is
+  // dropped there and repaired (its bytes twice on the link). So a new writer's first match is given a
+  // quarter of a second (2.5 heartbeat periods) before the first release.
+  constexpr auto kSettle = std::chrono::milliseconds(250);
+  for (;;) {
+    std::optional<std::chrono::steady_clock::time_point> release_at;
+    {
+      const std::lock_guard lock(writer_mutex_);
+      PublicationMatchedStatus status;
+      if (writer_->get_publication_matched_status(status) == ReturnCode_t::RETCODE_OK &&
+          status.current_count > 0) {
+        if (settled_writer_ == writer_) return true;
+        if (!first_match_) first_match_ = std::chrono::steady_clock::now();
+        release_at = *first_match_ + kSettle;
+        if (std::chrono::steady_clock::now() >= *release_at) {
+          settled_writer_ = writer_;
+          first_match_.reset();
+          return true;
+        }
+      }
+    }
+    std::unique_lock lock(queue_mutex_);  // woken at once by the destructor
+    const auto until = release_at.value_or(std::chrono::steady_clock::now() + std::chrono::milliseconds(20));
+    if (queue_cv_.wait_until(lock, until, [this] { return stop_; })) return false;
   }
 }
 
@@ -225,6 +276,8 @@ KeyframePublisherStats KeyframePublisher::stats() const {
   s.replayed = replayed_;
   s.outbox_records = outbox_records_;
   s.outbox_failures = outbox_failures_;
+  s.outbox_holds = outbox_holds_;
+  s.held = held_now_;
   s.writer_renewals = renewals_;
   s.rewritten = rewritten_;
   if (pacer_) {

@@ -358,7 +358,8 @@ void RobotApp::process_frame(Frame& frame) {
   ++keyframes_made_;
   gmm::KeyframeGmm kf{fit.mixture.transformed(optical), optical};
   if (!keyframes_out_->publish(kf))
-    std::cerr << "robot " << options_.robot_id << ": keyframe write refused by DDS" << std::endl;
+    std::cerr << "robot " << options_.robot_id
+              << ": keyframe not written (refused by DDS, or held back by its outbox)" << std::endl;
   add_keyframe(kf, true, geometry::Pose(), kf);
 }
 
@@ -666,7 +667,11 @@ std::string RobotApp::stats_json() const {
       {"discovery_server_losses",
        participant_ && participant_->server_watch() ? participant_->server_watch()->losses() : 0},
       {"outbox",
-       {{"file", "outbox.sgo"}, {"records", ks.outbox_records}, {"append_failures", ks.outbox_failures}}},
+       {{"file", "outbox.sgo"},
+        {"records", ks.outbox_records},
+        {"append_failures", ks.outbox_failures},
+        {"holds", ks.outbox_holds},
+        {"held", ks.held}}},
       {"peer_keyframes_received", rs.received},
       {"peer_keyframes_applied", applied},
       {"peer_keyframes_rejected", rs.rejected},

@@ -32,7 +32,8 @@ struct KeyframePublisherOptions {
   /// participant's options to carry a link budget.
   bool use_link_budget = false;
   /// When set, samples are paced in front of the writer (qos::LinkPacer, issue 4): publish_message() queues
-  /// the sample and a sender thread writes it once its wire cost (wire_cost) fits the budget. The Fast DDS
+  /// the sample and a sender thread writes it once a reader is matched and its wire cost (wire_cost) fits
+  /// the budget (a restart's replay and a renewal's history go the same way, in order). The Fast DDS
   /// flow controller, if used, is then only a hard bound above the pacer. When the participant has a link
   /// shaper (qos::Participant::shaper(), pacing.shape_datagrams), the writer's datagrams are shaped instead
   /// and the sender thread only writes the next sample once the shaper's backlog is down to a few datagrams.
@@ -40,7 +41,10 @@ struct KeyframePublisherOptions {
   qos::WireCost wire_cost;
   /// When set, the durable outbox file (keyframe_outbox.hpp): every message is appended there before it is
   /// written to DDS; at construction the records already in it are written again (a restart) and the
-  /// sequence numbers continue after the highest. Empty: no outbox.
+  /// sequence numbers continue after the highest record or claim. A message whose append fails goes out
+  /// once its number is claimed in the outbox; one whose number cannot be made durable either is held back
+  /// (in order, with those after it) and retried at the next publish, so no number is ever used twice.
+  /// Empty: no outbox.
   std::filesystem::path outbox;
 };
 
@@ -55,7 +59,9 @@ struct KeyframePublisherStats {
   bool shaped = false;                 ///< the writer's datagrams go through the participant's shaper
   std::uint64_t replayed = 0;          ///< outbox records written again at start (counted in published too)
   std::uint64_t outbox_records = 0;    ///< records in the outbox now
-  std::uint64_t outbox_failures = 0;   ///< appends that failed (the sample was still written to DDS)
+  std::uint64_t outbox_failures = 0;   ///< appends that failed, the number claimed instead (sample written)
+  std::uint64_t outbox_holds = 0;      ///< times a sample was held back: neither appended nor claimed
+  std::uint64_t held = 0;              ///< samples held back now (not yet handed to DDS)
   std::uint64_t writer_renewals = 0;   ///< renew_writer() calls that made a new writer
   std::uint64_t rewritten = 0;         ///< samples written again by those renewals (not in published)
   qos::WriterEvents events;
@@ -79,7 +85,8 @@ class KeyframePublisher {
   [[nodiscard]] bool publish(const gmm::KeyframeGmm& kf);
   /// @brief Writes a prepared message as is (robot id and sequence number are the caller's), appended to the
   /// outbox first when there is one. Paced: queues it and returns true; a failed write is then counted in
-  /// stats().write_failures.
+  /// stats().write_failures. false too when the outbox could make neither its record nor its number
+  /// durable: it is held back (stats().held), and goes out first at a later call that can.
   [[nodiscard]] bool publish_message(const speleo::Keyframe& msg);
 
   /// The outbox records written again at construction, in order (empty without an outbox, or once
@@ -116,6 +123,10 @@ class KeyframePublisher {
   bool written_any_ = false;        // under writer_mutex_: a sample was written,
   std::uint64_t last_written_ = 0;  // and the highest sequence number written (rewrites are not published)
   std::vector<speleo::Keyframe> history_;  // every message written, in order (the publishing thread's)
+  // Under writer_mutex_, for wait_for_matched_reader(): the writer whose first match has settled, and when
+  // the current writer was first seen matched.
+  const eprosima::fastdds::dds::DataWriter* settled_writer_ = nullptr;
+  std::optional<std::chrono::steady_clock::time_point> first_match_;
   std::atomic<std::uint64_t> renewals_{0};
   std::atomic<std::uint64_t> rewritten_{0};
   // Atomic so stats() may be read from another thread than the one publishing.
@@ -128,13 +139,25 @@ class KeyframePublisher {
   std::atomic<std::uint64_t> replayed_{0};
   std::atomic<std::uint64_t> outbox_records_{0};
   std::atomic<std::uint64_t> outbox_failures_{0};
+  std::atomic<std::uint64_t> outbox_holds_{0};
+  std::atomic<std::uint64_t> held_now_{0};
+  std::deque<speleo::Keyframe> held_;  // numbered, not yet durable, so not handed out (publishing thread's)
 
   void open_outbox();  ///< opens options_.outbox and writes its records again
+  /// Hands held_ to DDS in order while each one's number can be made durable; whether all went and were
+  /// written.
+  [[nodiscard]] bool release_held();
   [[nodiscard]] eprosima::fastdds::dds::DataWriter* create_writer();  ///< on topic_, with listener_
   void shape(const eprosima::fastdds::dds::DataWriter* writer);       ///< registers it with shaper_
   [[nodiscard]] bool enqueue_or_write(const speleo::Keyframe& msg);
   [[nodiscard]] bool write_now(const speleo::Keyframe& msg);
   void send_loop();
+  /// Paced, whole samples: waits until the current writer has a matched reader, and 250 ms more after its
+  /// first match (false: stopping). A sample written while none is would be sent later with every other
+  /// such sample in one burst at the flow controller's rate (the transient-local history a reader gets when
+  /// it matches): a restart's replay, a renewed writer's history. One written in the first milliseconds of
+  /// a match may reach a reader that has not matched the writer yet, and go twice (dropped and repaired).
+  [[nodiscard]] bool wait_for_matched_reader();
   /// Shaped: waits until the shaper holds at most a few datagrams, writes @p msg, and waits until its
   /// datagrams reached the shaper (at most 200 ms: none go out without a matched reader).
   void write_shaped(const speleo::Keyframe& msg);
