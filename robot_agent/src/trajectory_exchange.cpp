@@ -31,15 +31,12 @@ TrajectoryExchange::~TrajectoryExchange() {
 }
 
 bool TrajectoryExchange::publish(const std::vector<planning::FlatState>& states) {
-  const std::lock_guard lock(mutex_);
+  const std::lock_guard publishing(publish_mutex_);
   const speleo::PlannedTrajectory msg = trajectory_to_wire(states, own_id_, sequence_, clock_);
-  const bool ok = writer_->write(msg);
-  if (ok) {
-    ++sequence_;
-    ++stats_.published;
-  } else {
-    ++stats_.write_failures;
-  }
+  const bool ok = writer_->write(msg);  // not under mutex_ (see the header)
+  if (ok) ++sequence_;
+  const std::lock_guard lock(mutex_);
+  ++(ok ? stats_.published : stats_.write_failures);
   return ok;
 }
 

@@ -79,8 +79,13 @@ class TrajectoryExchange {
   std::map<std::uint32_t, ExchangePeer> peers_;
   std::shared_ptr<const MotionTimeline> motion_;
   TeamClock clock_;
+  // publish() is serialised by publish_mutex_ (sequence_ is under it) and never holds mutex_ across the DDS
+  // write: the write delivers to this participant's own reader of the topic, which needs the reader's
+  // internal lock, while a DDS thread delivering a peer's trajectory holds that lock and waits for mutex_ in
+  // on_trajectory (a lock-order inversion that froze a robot's planner and main loop, 2 runs in 20).
+  std::mutex publish_mutex_;
   std::uint64_t sequence_ = 0;
-  mutable std::mutex mutex_;
+  mutable std::mutex mutex_;  // tracks_, stats_
   std::map<std::uint32_t, Track> tracks_;
   TrajectoryExchangeStats stats_;
   std::unique_ptr<qos::TopicWriter<speleo::PlannedTrajectory, speleo::PlannedTrajectoryPubSubType>> writer_;
