@@ -41,6 +41,7 @@ nlohmann::json trial_json(const explore::TrialResult& r, std::uint64_t seed, con
                       {"rejected_messages", x.rejected_messages},
                       {"plans", x.explorer.cycles},
                       {"plan_fallbacks", x.explorer.fallbacks},
+                      {"emergency_stops", x.explorer.emergency_stops},
                       {"inter_robot_rejections", x.explorer.inter_robot_rejected},
                       {"vertical_rejections", x.explorer.vertical_rejected},
                       {"distance_m", x.explorer.distance_m},

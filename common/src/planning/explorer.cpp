@@ -1,5 +1,7 @@
 #include "speleo/planning/explorer.hpp"
 
+#include "speleo/planning/collision_checker.hpp"
+
 #include <cmath>
 #include <stdexcept>
 
@@ -35,6 +37,11 @@ bool Explorer::vertical_known(const occupancy::OccupancyGrid& grid, const Motion
     }
   }
   return true;
+}
+
+bool Explorer::committed_free(const occupancy::OccupancyGrid& grid) const {
+  const CollisionChecker checker(grid, options_.planner.collision);
+  return checker.primitive_free(primitive_) && checker.primitive_free(stopping_);
 }
 
 FlatState Explorer::committed_state(double t) const {
@@ -79,12 +86,18 @@ const ExplorerCycle& Explorer::replan(const occupancy::OccupancyGrid& grid,
   } else {
     ++stats_.fallbacks;
     const MotionPrimitive& stop = cycle_.plan.stopping;
-    if (options_.stop_without_plan && cycle_.plan.stopping_safe && !stop.samples().empty() &&
+    const bool stop_safe =
+        options_.stop_without_plan && cycle_.plan.stopping_safe && !stop.samples().empty() &&
         (!options_.known_vertical_motion || vertical_known(grid, stop)) &&
-        (!inter || checker.trajectory_free(timed_positions(stop, planner_.library().stopping(stop.end()))))) {
+        (!inter || checker.trajectory_free(timed_positions(stop, planner_.library().stopping(stop.end()))));
+    // Moving (at rest there is nothing left to brake) along a motion the grid now blocks: brake anyway.
+    const bool emergency = !stop_safe && options_.stop_without_plan && options_.emergency_stop &&
+                           !stop.samples().empty() && state_.velocity.norm() > 1e-6 && !committed_free(grid);
+    if (stop_safe || emergency) {
       primitive_ = stop;
       stopping_ = planner_.library().stopping(stop.end());
       ++stats_.stopped;
+      stats_.emergency_stops += emergency ? 1 : 0;
     }
   }
   // Next cycle one period after this one (not after now + period: a late call does not drift the rate).

@@ -78,6 +78,46 @@ TEST(Explorer, BoxedInFallsBackAndHovers) {
   EXPECT_EQ(explorer.shared_trajectory().size(), 1u);  // hovering: one point, held forever
 }
 
+/// The robot flies off in the room; then its grid boxes it in (every plan and its stop collide) while it
+/// is moving. Without emergency_stop it flies on along the committed motion; with it, it brakes now, along
+/// the stop from where it is, and comes to rest at that stop's end: nearer than the committed motion's.
+TEST(Explorer, BoxedInWhileMovingStopsNowRatherThanFlyingOnIntoTheWalls) {
+  const occupancy::OccupancyGrid open = room();
+  const auto rest_after_box = [&](bool emergency, std::size_t& emergencies, Eigen::Vector3d& boxed_at,
+                                  Eigen::Vector3d& stop_end) {
+    ExplorerOptions o = small_budget();
+    o.emergency_stop = emergency;
+    Explorer explorer(FlatState{}, o);
+    EXPECT_TRUE(explorer.replan(open, {}, 3).adopted);
+    for (int i = 0; i < 5; ++i) (void)explorer.advance(0.1);
+    EXPECT_GT(explorer.state().velocity.norm(), 0.2);  // moving when the walls close in
+    boxed_at = explorer.state().position;
+    occupancy::OccupancyGrid boxed = test::make_grid({80, 80, 30}, 0.1);
+    test::fill(boxed, boxed.clamp_max_log_odds(),
+               [&](const Eigen::Vector3d& c) { return (c - boxed_at).norm() > 0.35; });
+    test::fill(boxed, boxed.clamp_min_log_odds(),
+               [&](const Eigen::Vector3d& c) { return (c - boxed_at).norm() <= 0.35; });
+    for (int i = 0; i < 5; ++i) (void)explorer.advance(0.1);  // to the next replan
+    EXPECT_TRUE(explorer.replan_due());
+    boxed_at = explorer.state().position;
+    const ExplorerCycle& c = explorer.replan(boxed, {}, 4);
+    EXPECT_FALSE(c.adopted);
+    stop_end = c.plan.stopping.end().position;
+    for (int i = 0; i < 60; ++i) (void)explorer.advance(0.1);
+    emergencies = explorer.stats().emergency_stops;
+    return explorer.state().position;
+  };
+  std::size_t with_count = 0, without_count = 0;
+  Eigen::Vector3d at_with, at_without, stop_with, stop_without;
+  const Eigen::Vector3d rest_with = rest_after_box(true, with_count, at_with, stop_with);
+  const Eigen::Vector3d rest_without = rest_after_box(false, without_count, at_without, stop_without);
+  EXPECT_NEAR((at_with - at_without).norm(), 0.0, 1e-12);  // the same flight up to the box
+  EXPECT_EQ(with_count, 1u);
+  EXPECT_EQ(without_count, 0u);
+  EXPECT_NEAR((rest_with - stop_with).norm(), 0.0, 1e-9);  // came to rest where the stop ends
+  EXPECT_LT((rest_with - at_with).norm() + 0.05, (rest_without - at_without).norm());
+}
+
 TEST(Explorer, SharedTrajectoryStartsNowAndMatchesTheMotionFollowed) {
   const occupancy::OccupancyGrid grid = room();
   FlatState start;

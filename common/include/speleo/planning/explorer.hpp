@@ -15,7 +15,10 @@
 /// `stop_without_plan` (the default), the robot stops now: the stopping primitive from the current state
 /// becomes the committed motion (then hover) when it is collision-free on the grid, passes the vertical
 /// rule and keeps clear of the peers as they are now; failing that (or without the option) the committed
-/// motion is kept (the robot finishes the primitive it is on and stops, as the paper's safety rule). A
+/// motion is kept (the robot finishes the primitive it is on and stops, as the paper's safety rule) while
+/// it is still collision-free on the current grid; when the grid now blocks it, with `emergency_stop`
+/// (the default) the robot stops now anyway: braking along a stop not shown free beats flying on into what
+/// the map now holds (the 700 s sweeps' cave contacts, docs/evaluation.md). A
 /// caller replans whenever replan_due() says so (every PlannerOptions::replan_period seconds of its clock).
 ///
 /// The caller owns the clock (advance()) and the grid. The grid must hold the robot's position well inside
@@ -46,6 +49,8 @@ struct ExplorerOptions {
   /// Without a safe plan, stop now along the checked stopping primitive from the current state instead
   /// of finishing a primitive that was checked only against the peers' older plans (see above).
   bool stop_without_plan = true;
+  /// Without a safe plan or a safe stop, stop anyway when the committed motion is blocked on the grid.
+  bool emergency_stop = true;
   /// @throws std::invalid_argument naming the first bad field.
   void validate() const;
 };
@@ -62,8 +67,9 @@ struct ExplorerCycle {
 struct ExplorerStats {
   std::size_t cycles = 0;
   std::size_t adopted = 0;
-  std::size_t fallbacks = 0;             ///< cycles without a safe plan (stopped, or committed motion kept)
-  std::size_t stopped = 0;               ///< of those, cycles that committed the stop from the current state
+  std::size_t fallbacks = 0;        ///< cycles without a safe plan (stopped, or committed motion kept)
+  std::size_t stopped = 0;          ///< of those, cycles that committed the stop from the current state
+  std::size_t emergency_stops = 0;  ///< of those, stops not shown free (the committed motion was blocked)
   std::size_t inter_robot_rejected = 0;  ///< first-depth candidates the inter-robot check refused
   std::size_t vertical_rejected = 0;     ///< first-depth candidates moving vertically into unknown space
   double distance_m = 0.0;               ///< path length flown (sum over advance() steps)
@@ -102,6 +108,8 @@ class Explorer {
  private:
   /// The committed motion's state at team time @p t (hover after its end).
   [[nodiscard]] FlatState committed_state(double t) const;
+  /// The committed primitive and its stopping primitive are collision-free on @p grid.
+  [[nodiscard]] bool committed_free(const occupancy::OccupancyGrid& grid) const;
   /// The known_vertical_motion rule for one primitive (see ExplorerOptions).
   [[nodiscard]] bool vertical_known(const occupancy::OccupancyGrid& grid,
                                     const MotionPrimitive& primitive) const;

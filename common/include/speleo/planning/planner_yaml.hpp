@@ -29,6 +29,7 @@
 ///   # the explorer's knobs (explorer.hpp, inter_robot.hpp)
 ///   avoid_lower_ranked: true  # also keep clear of lower-ranked peers' committed motions
 ///   stop_without_plan: true   # no safe plan: stop now along the checked stopping primitive
+///   emergency_stop: true      # no safe plan nor stop, and the committed motion blocked: stop anyway
 ///   known_vertical_motion: true  # no climbing / descending into voxels never seen
 ///   # the primitive library (primitive_library.hpp); every list 1..16 values
 ///   headings: [0.0]           # radians from body x, each |h| <= 4 pi
@@ -126,6 +127,7 @@ inline void read_list(const io::yaml::Fields& f, const std::string& key, double 
           "lead_s",
           "avoid_lower_ranked",
           "stop_without_plan",
+          "emergency_stop",
           "known_vertical_motion",
           "headings",
           "speeds_z",
@@ -175,6 +177,7 @@ inline void read_list(const io::yaml::Fields& f, const std::string& key, double 
   detail::read_information(f.child("information"), p.information);
   r.avoid_lower_ranked = f.boolean("avoid_lower_ranked", r.avoid_lower_ranked);
   c.explorer.stop_without_plan = f.boolean("stop_without_plan", c.explorer.stop_without_plan);
+  c.explorer.emergency_stop = f.boolean("emergency_stop", c.explorer.emergency_stop);
   c.explorer.known_vertical_motion = f.boolean("known_vertical_motion", c.explorer.known_vertical_motion);
   c.seed = static_cast<std::uint64_t>(f.integer("seed", static_cast<std::int64_t>(c.seed), 0, INT64_MAX));
   c.lead_s = f.number("lead_s", c.lead_s, 0.0, 0.9 * p.replan_period);
