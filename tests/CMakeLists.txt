@@ -48,6 +48,13 @@ speleo_test_suite(unit/geometry LIBS speleo::geometry)
 speleo_test_suite(unit/sensors LIBS speleo::sensors)
 speleo_test_suite(unit/gmm LIBS speleo::gmm speleo::sensors)
 speleo_test_suite(unit/io LIBS speleo::io speleo::io_pcl)
+# The io suite reads PCD files with PCL's own reader (and compresses with PCL's LZF) as the oracle for
+# Speleo's decoders, so it links PCL itself.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+if(TARGET test_unit_io)
+  target_include_directories(test_unit_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(test_unit_io PRIVATE ${PCL_LIBRARIES})
+endif()
 speleo_test_suite(unit/sim LIBS speleo::sim speleo::io)
 speleo_test_suite(cli LIBS nlohmann_json::nlohmann_json speleo::io speleo::io_pcl)
 if(TARGET test_cli)
