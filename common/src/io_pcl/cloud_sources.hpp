@@ -21,7 +21,8 @@ struct LoadedCloud {
   Eigen::Vector3f sensor_origin = Eigen::Vector3f::Zero();  ///< the file's viewpoint, where it has one
 };
 
-/// PCD (ascii, binary, binary_compressed): header checked for consistency, body length checked, then PCL.
+/// PCD (ascii, binary, binary_compressed): header checked for consistency, then the body decoded by Speleo
+/// (pcd_body.hpp) strictly, without PCL's reader.
 /// @throws ReadError
 [[nodiscard]] LoadedCloud load_pcd(const std::filesystem::path& path);
 

@@ -192,7 +192,8 @@ TEST(PcdReading, AnAsciiFileWithMorePointsThanDeclaredIsRefused) {
 TEST(PcdReading, AnAsciiValueThatIsNotANumberIsRefused) {
   ScratchDir dir;
   write_file(dir / "w.pcd", test::pcd_header(kXyz, 2, 1, "ascii") + "1 2 3\n1 abc 3\n");
-  EXPECT_TRUE(fails_with(dir / "w.pcd", "point 1: 'abc' is not a number"));
+  EXPECT_TRUE(
+      fails_with(dir / "w.pcd", "data: line 13: point 1: field 'y': 'abc' is not a number (float32)"));
 }
 
 TEST(PcdReading, EveryTruncationOfABinaryBodyIsAnError) {
@@ -306,11 +307,10 @@ TEST(CloudReading, ANonPositiveMaxRangeIsRefused) {
 namespace speleo::io {
 namespace {
 
-/// Binary PCD bodies are decoded by Speleo itself (PCL 1.13's reader crashed on fuzzed input,
-/// docs/fuzzing.md); the oracle is PCL's reader on the binary_compressed twin of the same cloud (PCL still
-/// reads those): the same points, NaNs in the same places, and max_range counted from the same VIEWPOINT
-/// origin.
-TEST(PcdBinaryWithoutPcl, ReadsAsPclReadsTheCompressedTwin) {
+/// The binary and binary_compressed twins of one cloud (both decoded by Speleo; PCL's reader is the oracle
+/// in pcd_pcl_oracle_test.cpp) read alike: the same points, NaNs in the same places, and max_range counted
+/// from the same VIEWPOINT origin.
+TEST(PcdBinaryAndCompressed, TwinsOfOneCloudReadAlike) {
   test::ScratchDir dir;
   const std::vector<test::PcdField> fields = {{"x"}, {"y"}, {"z"}, {"intensity", 4, 'U'}, {"d", 8, 'F'}};
   test::PcdRows rows;
@@ -343,7 +343,9 @@ TEST(PcdBinaryWithoutPcl, ReadsAsPclReadsTheCompressedTwin) {
       EXPECT_EQ(c.points[i], b.points[i]) << i;
     }
     EXPECT_GT(finite, 0u);
-    if (std::isfinite(max_range)) EXPECT_LT(finite, 14u) << "max_range cut nothing";
+    if (std::isfinite(max_range)) {
+      EXPECT_LT(finite, 14u) << "max_range cut nothing";
+    }
   }
 }
 
