@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -125,7 +126,8 @@ bool is_integer_text(std::string_view t) {
 std::string decode_integer(std::string_view t, const Column& c, std::uint8_t* out) {
   const bool is_signed = c.type == 'I';
   const unsigned bits = 8 * c.size;
-  const std::int64_t lo = is_signed ? -(std::int64_t{1} << (bits - 1)) : 0;
+  // INT64_MIN shifted down (arithmetic) to the field's size: negating 2^63 would overflow for int64.
+  const std::int64_t lo = is_signed ? std::numeric_limits<std::int64_t>::min() >> (64 - bits) : 0;
   const std::uint64_t hi =
       is_signed ? (std::uint64_t{1} << (bits - 1)) - 1 : ~std::uint64_t{0} >> (64 - bits);
   const std::string quoted = quote(t);
