@@ -84,10 +84,13 @@ bool is_special_float(std::string_view t) {
   return lower == "nan" || lower == "inf" || lower == "infinity";
 }
 
-/// 'text' (built by appending: GCC 12 warns falsely (-Wrestrict) on "'" + std::string(...)).
+/// 'text', cut to its first 40 characters and "..." when longer, so that a line of garbage does not become a
+/// message of its size (built by appending: GCC 12 warns falsely (-Wrestrict) on "'" + std::string(...)).
 std::string quote(std::string_view text) {
+  constexpr std::size_t kShown = 40;
   std::string out(1, '\'');
-  out.append(text);
+  out.append(text.substr(0, kShown));
+  if (text.size() > kShown) out += "...";
   out += '\'';
   return out;
 }

@@ -99,6 +99,15 @@ TEST(PcdAsciiRefusal, TextThatIsNotAnIntegerIsRefusedNamingTheField) {
   EXPECT_TRUE(second_line_refused("1 2 3 4 5 6.5 7", "field 't'[1]: '6.5' is not an integer (int16)"));
 }
 
+TEST(PcdAsciiRefusal, ALongBadValueIsQuotedShortInTheMessage) {
+  test::ScratchDir dir;
+  const std::string junk = "1" + std::string(5000, 'q');
+  test::write_file(dir / "long.pcd", test::pcd_header(kFields, 1, 1, "ascii") + junk + " 2 3 4 5 6 7\n");
+  EXPECT_TRUE(
+      refused_with(dir / "long.pcd", "field 'x': '1" + std::string(39, 'q') + "...' is not a number"));
+  EXPECT_LT(error_of(dir / "long.pcd").size(), 200u + (dir / "long.pcd").string().size());
+}
+
 TEST(PcdAsciiRefusal, ValuesOutsideTheirTypesRangeAreRefused) {
   EXPECT_TRUE(second_line_refused("1 2 1e39 4 5 6 7", "field 'z': '1e39' is out of the float32 range"));
   EXPECT_TRUE(second_line_refused("-3.5e38 2 3 4 5 6 7", "field 'x': '-3.5e38' is out of the float32 range"));
