@@ -29,9 +29,11 @@
 /// up PREFIX SUBNET robot<ID>:<10 + ID>:<rate>kbit ... mothership:20 before the trial, down after it; root or
 /// CAP_NET_ADMIN needed, else exit 77 before any trial): each robot's veth shaped by tc tbf at the rate in
 /// both directions (none for unlimited), discovery through a Fast DDS discovery server in the bridge's
-/// namespace, and each robot's map traffic under a flow controller at kTcMapShare (0.8) of the rate, as the
-/// multi-host chain mission does (without it, Fast DDS's unpaced bursts into the tbf lost keyframes and the
-/// peers' odometry leases: two 25 s runs delivered 16-28 kB of 57-73 kB).
+/// namespace, and each robot's map traffic under a flow controller at kTcMapShare (0.8) of the rate divided
+/// by its map readers (the peers and the mothership: a datagram is charged once however many it goes to),
+/// datagrams capped at the veths' 1500-byte MTU (without the controller, Fast DDS's unpaced bursts into the
+/// tbf lost keyframes and the peers' odometry leases; with 64 kB datagrams or the undivided share, OG never
+/// got through: docs/evaluation.md).
 ///
 /// Writes what --mode fast writes (time_to_coverage.json, summary.json, trials/*.csv, plots/*.png) plus
 /// runs/ (each mission's own outputs). Exit 1 when a mission failed: its trial is still scored and marked
