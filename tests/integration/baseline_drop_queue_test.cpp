@@ -13,13 +13,13 @@
 
 #include <chrono>
 #include <mutex>
-#include <thread>
 #include <vector>
 
 #include "speleo/baselines/og_codec.hpp"
 #include "speleo/qos/participant.hpp"
 #include "speleo/robot_agent/baseline_publisher.hpp"
 #include "speleo/robot_agent/baseline_subscriber.hpp"
+#include "test_env.hpp"
 
 namespace speleo::test {
 namespace {
@@ -75,16 +75,13 @@ TEST(BaselineDropQueue, AFramesPacketsBeyondTheQueueAreDroppedAsATbfDropsThem) {
 
   std::vector<KeyedLogOdds> want(in.begin(), in.begin() + 4 * per);
   want.insert(want.end(), in.end() - tail, in.end());
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (std::chrono::steady_clock::now() < deadline) {
-    {
-      const std::lock_guard lock(m);
-      if (got.size() >= want.size()) break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  while (!pub.idle() && std::chrono::steady_clock::now() < deadline)  // everything written acknowledged
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  (void)poll_until(
+      [&] {
+        const std::lock_guard lock(m);
+        return got.size() >= want.size();
+      },
+      std::chrono::seconds(20));
+  (void)poll_until([&] { return pub.idle(); }, std::chrono::seconds(20));  // everything written acknowledged
   ASSERT_TRUE(pub.idle());
   {
     const std::lock_guard lock(m);

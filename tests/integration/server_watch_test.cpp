@@ -35,16 +35,6 @@ qos::ParticipantOptions client() {
   return o;
 }
 
-/// Polls @p done every 20 ms until it holds or @p timeout passes.
-bool poll(const std::function<bool()>& done, std::chrono::seconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return true;
-}
-
 TEST(ServerWatch, CountsTheServersLossAndReturnAndARenewedWriterServesTheReaderAgain) {
   if (access(kServer, X_OK) != 0) GTEST_SKIP() << kServer << " not found (Debian package fastdds-tools)";
   ScratchDir dir;
@@ -69,11 +59,11 @@ TEST(ServerWatch, CountsTheServersLossAndReturnAndARenewedWriterServesTheReaderA
   // client.
   server->send(SIGKILL);
   (void)server->wait(std::chrono::seconds(5));
-  ASSERT_TRUE(poll([&] { return sender.server_watch()->lost(); }, std::chrono::seconds(45)));
+  ASSERT_TRUE(poll_until([&] { return sender.server_watch()->lost(); }, std::chrono::seconds(45)));
   EXPECT_EQ(sender.server_watch()->losses(), 1u);
   EXPECT_EQ(sender.server_watch()->returns(), 0u);
   server = std::make_unique<ChildProcess>(server_argv, dir / "server2.log");
-  ASSERT_TRUE(poll([&] { return sender.server_watch()->returns() == 1; }, std::chrono::seconds(20)));
+  ASSERT_TRUE(poll_until([&] { return sender.server_watch()->returns() == 1; }, std::chrono::seconds(20)));
   EXPECT_FALSE(sender.server_watch()->lost());
 
   // A new writer (a new GUID) writes the history again: the reader gets each keyframe a second time and

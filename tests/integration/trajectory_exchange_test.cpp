@@ -24,6 +24,7 @@
 #include "speleo/robot_agent/motion_timeline.hpp"
 #include "speleo/robot_agent/team_clock.hpp"
 #include "speleo/robot_agent/trajectory_exchange.hpp"
+#include "test_env.hpp"
 
 namespace speleo::test {
 namespace {
@@ -49,15 +50,6 @@ std::vector<planning::FlatState> path_at(double x, double t0) {
   return out;
 }
 
-bool poll(const std::function<bool()>& done, std::chrono::seconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!done()) {
-    if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return true;
-}
-
 TEST(TrajectoryExchange, TwoRobotsPublishingFlatOutAtEachOtherNeitherDeadlocksAndBothCount) {
   qos::Participant pa(participant("exchange-1")), pb(participant("exchange-2"));
   const robot_agent::TeamClock clock{1.0};
@@ -65,7 +57,7 @@ TEST(TrajectoryExchange, TwoRobotsPublishingFlatOutAtEachOtherNeitherDeadlocksAn
   const geometry::Pose same;  // both map frames are the mission frame
   robot_agent::TrajectoryExchange a(pa, 1, {{2, {{1, 2}, same}}}, hover, clock);
   robot_agent::TrajectoryExchange b(pb, 2, {{1, {{0, 1}, same}}}, hover, clock);
-  ASSERT_TRUE(poll(
+  ASSERT_TRUE(poll_until(
       [&] {
         (void)a.publish(path_at(-1, clock.now()));
         (void)b.publish(path_at(-1, clock.now()));
@@ -101,7 +93,7 @@ TEST(TrajectoryExchange, TwoRobotsPublishingFlatOutAtEachOtherNeitherDeadlocksAn
     const std::vector<planning::PeerTrajectory> p = x.peers();
     return p.size() == 1 && !p[0].trajectory.empty() && p[0].trajectory[0].position.x() == kPublishes - 1;
   };
-  EXPECT_TRUE(poll([&] { return holds_last(a) && holds_last(b); }, std::chrono::seconds(20)));
+  EXPECT_TRUE(poll_until([&] { return holds_last(a) && holds_last(b); }, std::chrono::seconds(20)));
   EXPECT_GE(a.stats().published, static_cast<std::uint64_t>(kPublishes));
   EXPECT_GE(b.stats().published, static_cast<std::uint64_t>(kPublishes));
   EXPECT_LE(b.stats().received, a.stats().published);

@@ -2,7 +2,9 @@
 /// @file test_env.hpp
 /// @brief What tests need from their surroundings: outside data, scratch folders, running programs.
 
+#include <chrono>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -43,6 +45,10 @@ struct CommandResult {
 /// Writes @p bytes to @p path (tests use it to make corrupt inputs).
 void write_file(const std::filesystem::path& path, const std::string& bytes);
 [[nodiscard]] std::string read_file(const std::filesystem::path& path);
+
+/// Checks @p done every 20 ms until it holds (true) or @p timeout passes (false): for waiting on an event
+/// that other threads or processes bring about, never for a fixed pause.
+[[nodiscard]] bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout);
 
 }  // namespace speleo::test
 
