@@ -52,7 +52,7 @@ TEST(MultiHost, TwoRobotsMothershipRelayAndEarthOnShapedLinksThroughTheDiscovery
         progress = read_progress(out, robots);
         return progress.complete(robots) || mission->wait(std::chrono::milliseconds(0)).has_value();
       },
-      std::chrono::seconds(200));
+      std::chrono::seconds(200), kPollPeriod);
   mission->send(SIGTERM);
   const auto code = mission->wait(std::chrono::seconds(60));
   ASSERT_TRUE(complete) << progress.describe() << "\n" << mission->output();

@@ -63,7 +63,7 @@ void finish(
         return (progress.complete(robots) && also()) ||
                mission.wait(std::chrono::milliseconds(0)).has_value();
       },
-      timeout);
+      timeout, kPollPeriod);
   mission.send(SIGTERM);
   const auto code = mission.wait(std::chrono::seconds(60));
   ASSERT_TRUE(complete) << progress.describe() << "\n" << mission.output();
@@ -120,7 +120,7 @@ Outage outage_of_robot1(const NetnsLab& lab, ChildProcess& mission, const std::f
         p = read_progress(out, robots);
         return p.fused.count(1) && p.fused.at(1) >= 3;
       },
-      std::chrono::seconds(60));
+      std::chrono::seconds(60), kPollPeriod);
   EXPECT_TRUE(ready) << p.describe() << "\n" << mission.output();
   if (!ready) return {};
   lab.link("robot1", false);

@@ -96,15 +96,6 @@ MissionProgress read_progress(const std::filesystem::path& dir, const std::vecto
   return p;
 }
 
-bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (true) {
-    if (done()) return true;
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the polling period
-  }
-}
-
 std::vector<JournalledKeyframe> read_journal(const std::filesystem::path& mothership_dir) {
   std::vector<JournalledKeyframe> out;
   const mothership::Journal journal(mothership_dir / "journal.sgj", false,

@@ -58,8 +58,8 @@ struct MissionProgress {
 [[nodiscard]] MissionProgress read_progress(const std::filesystem::path& mission_dir,
                                             const std::vector<std::uint32_t>& robots);
 
-/// Polls @p done every 200 ms until it holds or @p timeout passes; returns whether it held.
-[[nodiscard]] bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout);
+/// The missions' progress files are polled every 200 ms (test_env.hpp's poll_until with this period).
+inline constexpr std::chrono::milliseconds kPollPeriod{200};
 
 [[nodiscard]] nlohmann::json read_json_file(const std::filesystem::path& path);
 

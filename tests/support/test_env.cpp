@@ -122,11 +122,12 @@ std::string read_file(const std::filesystem::path& path) {
   return ss.str();
 }
 
-bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
+bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout,
+                std::chrono::milliseconds period) {
   const auto end = std::chrono::steady_clock::now() + timeout;
   while (!done()) {
     if (std::chrono::steady_clock::now() > end) return false;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    std::this_thread::sleep_for(period);
   }
   return true;
 }

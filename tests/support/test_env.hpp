@@ -46,9 +46,10 @@ struct CommandResult {
 void write_file(const std::filesystem::path& path, const std::string& bytes);
 [[nodiscard]] std::string read_file(const std::filesystem::path& path);
 
-/// Checks @p done every 20 ms until it holds (true) or @p timeout passes (false): for waiting on an event
-/// that other threads or processes bring about, never for a fixed pause.
-[[nodiscard]] bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout);
+/// Checks @p done every @p period until it holds (true) or @p timeout passes (false): for waiting on an
+/// event that other threads or processes bring about, never for a fixed pause.
+[[nodiscard]] bool poll_until(const std::function<bool()>& done, std::chrono::milliseconds timeout,
+                              std::chrono::milliseconds period = std::chrono::milliseconds(20));
 
 }  // namespace speleo::test
 
