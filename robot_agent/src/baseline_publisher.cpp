@@ -75,14 +75,11 @@ BaselinePublisher::BaselinePublisher(qos::Participant& participant, const Baseli
     if (!options_.use_link_budget)
       throw std::invalid_argument("baseline.queue_limit_s: needs a link budget (dds.link_budget)");
     const qos::LinkBudget& b = *participant.options().link_budget;
-    explore::LinkOptions link;  // drains at what the flow controller admits per period
-    link.rate_bytes_per_second = 1000.0 *
-                                 static_cast<double>(b.bytes_per_period - qos::link_budget_reserve(b)) /
-                                 static_cast<double>(b.period_ms);
-    link.discipline = explore::LinkDiscipline::drop;
-    link.queue_bytes = std::max(link.rate_bytes_per_second * options_.queue_limit_s,
-                                2.0 * static_cast<double>(baselines::og_bytes(kOgPacketCells)));
-    drop_queue_.emplace(link);
+    // Drains at what the flow controller admits per period.
+    const double rate = 1000.0 * static_cast<double>(b.bytes_per_period - qos::link_budget_reserve(b)) /
+                        static_cast<double>(b.period_ms);
+    drop_queue_.emplace(explore::tbf_drop_queue(rate, options_.queue_limit_s,
+                                                baselines::og_bytes(baselines::kOgPacketCells)));
   }
   writer_ = std::make_unique<Writer>(participant, options_);
   thread_ = std::thread([this] { loop(); });
@@ -117,8 +114,8 @@ void BaselinePublisher::admit(std::vector<occupancy::KeyedLogOdds>& changes) {
   const double t = std::chrono::duration<double>(Clock::now() - started_).count();
   (void)drop_queue_->advance(std::max(t, drop_queue_->now()));
   std::vector<occupancy::KeyedLogOdds> kept;
-  for (std::size_t first = 0; first < changes.size(); first += kOgPacketCells) {
-    const std::size_t cells = std::min(kOgPacketCells, changes.size() - first);
+  for (std::size_t first = 0; first < changes.size(); first += baselines::kOgPacketCells) {
+    const std::size_t cells = std::min(baselines::kOgPacketCells, changes.size() - first);
     const std::size_t bytes = baselines::og_bytes(cells);
     ++stats_.packets_offered;
     stats_.bytes_offered += bytes;

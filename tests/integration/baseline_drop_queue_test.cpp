@@ -69,7 +69,7 @@ TEST(BaselineDropQueue, AFramesPacketsBeyondTheQueueAreDroppedAsATbfDropsThem) {
   po.queue_limit_s = 0.1;
   robot_agent::BaselinePublisher pub(sender, po);
 
-  const std::size_t full = 20, tail = 10, per = robot_agent::kOgPacketCells;
+  const std::size_t full = 20, tail = 10, per = baselines::kOgPacketCells;
   const std::vector<KeyedLogOdds> in = row_of(full * per + tail);
   pub.publish(in);
 

@@ -167,12 +167,9 @@ struct ExplorationTeam::Impl {
       bad("robots", "need more centreline nodes than the world has for the starts");
     LinkOptions link;
     link.rate_bytes_per_second = o.rate_bytes_per_second;
-    if (o.method == ShareMethod::og) {
-      link.discipline = LinkDiscipline::drop;
-      const double packet = static_cast<double>(baselines::og_bytes(o.og_packet_cells));
-      link.queue_bytes =
-          link.unlimited() ? 0.0 : std::max(o.rate_bytes_per_second * o.og_queue_seconds, 2 * packet);
-    }
+    if (o.method == ShareMethod::og)
+      link =
+          tbf_drop_queue(o.rate_bytes_per_second, o.og_queue_seconds, baselines::og_bytes(o.og_packet_cells));
     for (std::size_t i = 0; i < o.robots; ++i) {
       // Robot 0 (the highest rank) starts deepest in, the others behind it in rank order: each yields to
       // the robots ahead, which have no reason to turn back into it.

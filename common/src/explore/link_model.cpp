@@ -16,6 +16,16 @@ void LinkOptions::validate() const {
   }
 }
 
+LinkOptions tbf_drop_queue(double rate_bytes_per_second, double queue_seconds, std::size_t packet_bytes) {
+  LinkOptions o;
+  o.rate_bytes_per_second = rate_bytes_per_second;
+  o.discipline = LinkDiscipline::drop;
+  o.queue_bytes = o.unlimited() ? 0.0
+                                : std::max(rate_bytes_per_second * queue_seconds,
+                                           2.0 * static_cast<double>(packet_bytes));
+  return o;
+}
+
 LinkModel::LinkModel(const LinkOptions& options) : options_((options.validate(), options)) {}
 
 void LinkModel::check_time(double t) const {

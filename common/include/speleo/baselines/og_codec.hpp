@@ -44,6 +44,9 @@ inline constexpr std::size_t kOgCellBytes = 8;
   return kOgCellBytes * n + kOgHeaderBytes;
 }
 
+/// Cells of one OG packet as the paper sends them: og_bytes(181) = 1,472 bytes, one UDP datagram.
+inline constexpr std::size_t kOgPacketCells = 181;
+
 /// @brief What sender and receiver agree on before the mission (not on the wire).
 struct OgWireConfig {
   double resolution = 0.1;                                   ///< voxel edge, metres

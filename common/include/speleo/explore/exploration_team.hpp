@@ -32,6 +32,7 @@
 #include <string>
 #include <vector>
 
+#include "speleo/baselines/og_codec.hpp"
 #include "speleo/explore/link_model.hpp"
 #include "speleo/explore/time_to_coverage.hpp"
 #include "speleo/gmm/em_fit.hpp"
@@ -53,8 +54,8 @@ struct TeamOptions {
   std::size_t robots = 2;
   ShareMethod method = ShareMethod::gmm;
   double rate_bytes_per_second = std::numeric_limits<double>::infinity();  ///< per robot; inf: unlimited
-  double og_queue_seconds = 0.5;      ///< OG drop queue: max(rate x this, 2 packets) bytes
-  std::size_t og_packet_cells = 181;  ///< 8 x 181 + 24 = 1472 bytes: one UDP datagram
+  double og_queue_seconds = 0.5;  ///< OG drop queue: max(rate x this, 2 packets) bytes
+  std::size_t og_packet_cells = baselines::kOgPacketCells;  ///< 8 x 181 + 24 = 1472 bytes: one UDP datagram
   double duration_s = 700.0;
   double step_s = 0.1;           ///< motion, odometry and checks (10 Hz)
   double frame_rate_hz = 2.0;    ///< depth frames per robot

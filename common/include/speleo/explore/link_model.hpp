@@ -48,6 +48,12 @@ struct LinkStats {
   double offered_bytes = 0.0, dropped_bytes = 0.0, delivered_bytes = 0.0;
 };
 
+/// @brief The drop discipline as a tc tbf: a queue of max(rate x @p queue_seconds, two packets of
+/// @p packet_bytes) bytes (none when the rate is unlimited). The fast mode's OG links and a robot's OG drop
+/// queue (robot_agent/baseline_publisher.hpp) both use it.
+[[nodiscard]] LinkOptions tbf_drop_queue(double rate_bytes_per_second, double queue_seconds,
+                                         std::size_t packet_bytes);
+
 class LinkModel {
  public:
   /// @throws std::invalid_argument when the options are invalid.

@@ -45,9 +45,6 @@ struct BaselinePublisherOptions {
   double queue_limit_s = 0.0;
 };
 
-/// The cells of one packet of the drop queue: the paper's 1,472-byte OG datagram (8 x 181 + 24).
-inline constexpr std::size_t kOgPacketCells = 181;
-
 /// Counters (stats.json "baseline").
 struct BaselinePublisherStats {
   std::uint64_t change_sets_made = 0;       ///< handed to publish() (non-empty)
