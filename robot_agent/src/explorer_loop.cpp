@@ -35,6 +35,14 @@ using Clock = std::chrono::steady_clock;
           {"max", v.back()}};
 }
 
+/// count, p50, p99, max (nearest rank; zeros when empty).
+[[nodiscard]] nlohmann::json spread(const std::vector<double>& v) {
+  return {{"count", v.size()},
+          {"p50", v.empty() ? 0.0 : percentile(v, 0.5)},
+          {"p99", v.empty() ? 0.0 : percentile(v, 0.99)},
+          {"max", v.empty() ? 0.0 : *std::max_element(v.begin(), v.end())}};
+}
+
 [[nodiscard]] planning::FlatState at_time(planning::FlatState s, double t) {
   s.time = t;
   return s;
@@ -128,6 +136,7 @@ void ExplorerLoop::cycle(double team_now) {
     return;
   }
   const std::vector<planning::PeerTrajectory> peers = exchange_.peers();
+  const std::vector<double> ages = exchange_.plan_ages(team_now);
   const double oldest_slot = explorer_.next_replan_time();
   const auto wall0 = Clock::now();
   const double cpu0 = thread_cpu_ms();
@@ -144,6 +153,7 @@ void ExplorerLoop::cycle(double team_now) {
   const PlanRound round =
       plan_round(oldest_slot, options_.planner.explorer.planner.replan_period, explorer_.time(), done);
   lateness_s_.push_back(round.lateness_s);
+  peer_plan_age_s_.insert(peer_plan_age_s_.end(), ages.begin(), ages.end());
   skipped_slots_ += round.skipped;
   plan_wall_ms_.push_back(wall_ms);
   plan_cpu_ms_.push_back(cpu_ms);
@@ -188,6 +198,13 @@ nlohmann::json ExplorerLoop::stats_json() const {
         {"p99", percentile(lateness_s_, 0.99)},
         {"max", lateness_s_.empty() ? 0.0 : *std::max_element(lateness_s_.begin(), lateness_s_.end())}}},
       {"plan_slots_skipped", skipped_slots_},
+      // Team-clock phase of the planning slots (planner `stagger`); null: slots from the robot's start.
+      {"replan_phase_s", options_.planner.explorer.replan_phase
+                             ? nlohmann::json(*options_.planner.explorer.replan_phase)
+                             : nlohmann::json(nullptr)},
+      // At each cycle, how old each peer's newest known plan was; and each plan's trip to this robot.
+      {"peer_plan_age_s", spread(peer_plan_age_s_)},
+      {"trajectory_latency_s", spread(x.latency_s)},
       {"replan_period_s", options_.planner.explorer.planner.replan_period},
       {"lead_s", options_.planner.lead_s},
       {"flown_file", "flown.csv"},

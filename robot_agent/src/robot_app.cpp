@@ -187,9 +187,16 @@ RobotApp::RobotApp(RobotOptions options)
     eo.clock = TeamClock{options_.input.explore.time_scale};
     eo.map_in_mission = options_.start_transform;
     std::map<std::uint32_t, ExchangePeer> peers;
-    for (const PeerOptions& p : options_.peers)
+    std::vector<planning::RobotRank> team = {eo.planner.explorer.rank};
+    for (const PeerOptions& p : options_.peers) {
       peers[p.id] = {planning::RobotRank{p.priority, p.id},
                      options_.start_transform.inverse() * p.start_transform};
+      team.push_back(peers[p.id].rank);
+    }
+    if (eo.planner.stagger) {  // plan in turn, not at once (explorer.hpp, "Planning slots")
+      eo.planner.explorer.replan_phase = planning::staggered_phase(eo.planner.explorer.rank, team,
+                                                                   eo.planner.explorer.planner.replan_period);
+    }
     // Plans on a copy of the local grid once it holds an own keyframe (taken under the worker's lock).
     explorer_ = std::make_unique<ExplorerLoop>(
         eo, explore_start(options_), motion_, *participant_, options_.robot_id, std::move(peers),

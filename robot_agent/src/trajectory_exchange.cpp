@@ -52,6 +52,7 @@ void TrajectoryExchange::on_trajectory(const speleo::PlannedTrajectory& msg) {
   }
   ++stats_.received;
   ++stats_.received_by_peer[msg.robot_id()];
+  if (!trajectory->empty()) stats_.latency_s.push_back(clock_.now() - trajectory->front().time);
   tracks_[msg.robot_id()].trajectory = std::move(*trajectory);
 }
 
@@ -81,6 +82,14 @@ std::vector<planning::PeerTrajectory> TrajectoryExchange::peers() const {
     out.push_back(std::move(p));
   }
   return out;
+}
+
+std::vector<double> TrajectoryExchange::plan_ages(double now) const {
+  const std::lock_guard lock(mutex_);
+  std::vector<double> ages;
+  for (const auto& [id, track] : tracks_)
+    if (!track.trajectory.empty()) ages.push_back(now - track.trajectory.front().time);
+  return ages;
 }
 
 TrajectoryExchangeStats TrajectoryExchange::stats() const {

@@ -10,6 +10,30 @@ namespace speleo::planning {
 void ExplorerOptions::validate() const {
   planner.validate();
   inter_robot.validate();
+  if (replan_phase && !(*replan_phase >= 0.0 && *replan_phase < planner.replan_period))
+    throw std::invalid_argument("planning: replan_phase must be in [0, replan_period)");
+}
+
+namespace {
+
+/// The first planning slot at or after @p start: @p start itself, or phase + k period.
+[[nodiscard]] double first_slot(double start, const std::optional<double>& phase, double period) {
+  if (!phase) return start;
+  const double slot = *phase + std::ceil((start - *phase) / period - 1e-9) * period;
+  return slot < start - 1e-9 ? slot + period : slot;
+}
+
+}  // namespace
+
+double staggered_phase(const RobotRank& own, const std::vector<RobotRank>& team, double period) {
+  if (!(period > 0.0) || !std::isfinite(period)) throw std::invalid_argument("planning: period must be > 0");
+  std::size_t before = 0, found = 0;
+  for (const RobotRank& r : team) {
+    before += r < own ? 1 : 0;
+    found += !(r < own) && !(own < r) ? 1 : 0;
+  }
+  if (found != 1) throw std::invalid_argument("planning: the robot's rank must be in the team once");
+  return static_cast<double>(before) * period / static_cast<double>(team.size());
 }
 
 Explorer::Explorer(const FlatState& start, const ExplorerOptions& options)
@@ -17,7 +41,7 @@ Explorer::Explorer(const FlatState& start, const ExplorerOptions& options)
   if (!start.finite()) throw std::invalid_argument("planning: explorer start state must be finite");
   state_ = start;
   time_ = start.time;
-  next_replan_ = start.time;
+  next_replan_ = first_slot(start.time, options_.replan_phase, options_.planner.replan_period);
   primitive_ = planner_.library().stopping(start);
   stopping_ = planner_.library().stopping(primitive_.end());
 }

@@ -167,6 +167,14 @@ TEST(ExploreMission, TwoRobotsExploreAndKeepClearOfTheCaveAndOfEachOther) {
     EXPECT_GE(received, 5);
     EXPECT_LE(received, peer["trajectories_published"].get<int>());
     EXPECT_EQ(e["trajectories_rejected"], 0);
+    // The two plan in turn (planner stagger, the default): robot 1 at phase 0 of the 1 s team period,
+    // robot 2 at 0.5; so at its cycles each holds the peer's plan made about half a period before.
+    ASSERT_TRUE(e["replan_phase_s"].is_number());
+    EXPECT_DOUBLE_EQ(e["replan_phase_s"].get<double>(), 0.5 * (id - 1));
+    const nlohmann::json& age = e["peer_plan_age_s"];
+    EXPECT_GE(age["count"].get<int>(), 5);
+    EXPECT_GT(age["p50"].get<double>(), 0.2) << age;
+    EXPECT_LT(age["p50"].get<double>(), 0.8) << age;
     // Flown: recomputed from the log, and as the robot counted it.
     const std::vector<FlownRow>& rows = flown[id];
     ASSERT_GT(rows.size(), 100u);
@@ -186,7 +194,8 @@ TEST(ExploreMission, TwoRobotsExploreAndKeepClearOfTheCaveAndOfEachOther) {
     std::cout << "robot " << id << ": flew " << length << " m, closest to the wall " << worst << " m, "
               << e["plans"] << " plans (" << e["plan_failures"] << " without a safe plan, " << e["plans_late"]
               << " late), " << e["inter_robot_rejections"] << " inter-robot rejections, plan wall ms "
-              << e["plan_wall_ms"] << "\n";
+              << e["plan_wall_ms"] << ", peer plan age " << e["peer_plan_age_s"] << ", trajectory latency "
+              << e["trajectory_latency_s"] << "\n";
   }
   std::size_t pairs = 0;
   const double closest = closest_approach(flown[1], flown[2], pairs);

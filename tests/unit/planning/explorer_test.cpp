@@ -259,6 +259,55 @@ TEST(Explorer, NeverDescendsIntoSpaceItHasNotSeen) {
   EXPECT_GT(explorer.stats().vertical_rejected, 0u);  // descending actions were candidates, and refused
 }
 
+// Slots on the team clock at a phase: the cycles fall at phase + k period whatever the start, with a
+// unix-sized clock as the robots' (oracle: the closed form, each cycle's time against it).
+TEST(Explorer, PlansAtItsPhaseOfTheTeamClockWhenGivenOne) {
+  const occupancy::OccupancyGrid grid = room();
+  for (const double base : {0.0, 1.8e9}) {
+    for (const double phase : {0.0, 0.25, 0.5, 0.999}) {
+      ExplorerOptions o = small_budget();
+      o.replan_phase = phase;
+      FlatState start;
+      start.time = base + 10.4;
+      Explorer explorer(start, o);
+      const double dt = 0.05;
+      std::vector<double> cycles;
+      for (int step = 0; step < 80; ++step) {
+        if (explorer.replan_due()) cycles.push_back(explorer.replan(grid, {}, step).time);
+        (void)explorer.advance(dt);
+      }
+      // First slot at or after 10.4: 10 + phase when phase >= 0.4, else 11 + phase; then one a second.
+      const double first = base + (phase >= 0.4 - 1e-12 ? 10.0 : 11.0) + phase;
+      ASSERT_GE(cycles.size(), 3u) << phase;
+      for (std::size_t k = 0; k < cycles.size(); ++k) {
+        const double slot = first + static_cast<double>(k);
+        // Each cycle runs on the first step at or after its slot (0.05 s steps; float time at 1.8e9 s).
+        EXPECT_GE(cycles[k], slot - 1e-6) << "phase " << phase << " cycle " << k;
+        EXPECT_LT(cycles[k], slot + dt + 1e-6) << "phase " << phase << " cycle " << k;
+      }
+    }
+  }
+  // Without a phase the first cycle is the start itself.
+  FlatState start;
+  start.time = 10.4;
+  Explorer plain(start, small_budget());
+  EXPECT_TRUE(plain.replan_due());
+  EXPECT_EQ(plain.next_replan_time(), 10.4);
+}
+
+TEST(Explorer, StaggeredPhasesFollowTheRankOrder) {
+  // Ranks: priority first, then id. Oracle: the team sorted by hand.
+  const std::vector<RobotRank> team = {{0, 3}, {-1, 7}, {0, 1}};  // order: 7, 1, 3
+  EXPECT_DOUBLE_EQ(staggered_phase({-1, 7}, team, 1.0), 0.0);
+  EXPECT_DOUBLE_EQ(staggered_phase({0, 1}, team, 1.0), 1.0 / 3.0);
+  EXPECT_DOUBLE_EQ(staggered_phase({0, 3}, team, 1.0), 2.0 / 3.0);
+  EXPECT_DOUBLE_EQ(staggered_phase({0, 1}, {{0, 1}}, 1.0), 0.0);  // alone
+  EXPECT_DOUBLE_EQ(staggered_phase({0, 2}, {{0, 1}, {0, 2}}, 0.5), 0.25);
+  EXPECT_THROW((void)staggered_phase({0, 9}, team, 1.0), std::invalid_argument);
+  EXPECT_THROW((void)staggered_phase({0, 1}, {{0, 1}, {0, 1}}, 1.0), std::invalid_argument);
+  EXPECT_THROW((void)staggered_phase({0, 1}, team, 0.0), std::invalid_argument);
+}
+
 TEST(Explorer, RejectsBadInput) {
   FlatState bad;
   bad.position.x() = std::nan("");
@@ -266,6 +315,11 @@ TEST(Explorer, RejectsBadInput) {
   ExplorerOptions o;
   o.inter_robot.robot_radius = -1.0;
   EXPECT_THROW(Explorer(FlatState{}, o), std::invalid_argument);
+  for (const double phase : {-0.1, 1.0, std::nan("")}) {
+    ExplorerOptions p;
+    p.replan_phase = phase;  // must be in [0, replan_period = 1 s)
+    EXPECT_THROW(Explorer(FlatState{}, p), std::invalid_argument) << phase;
+  }
   Explorer ok(FlatState{}, {});
   EXPECT_THROW((void)ok.advance(-0.1), std::invalid_argument);
 }

@@ -55,7 +55,7 @@ TEST(PlannerYaml, EveryFieldReachesItsOption) {
     unknown: occupied, sensor_range: 4.5, beam_stride: 16, speeds_xy: [0, 0.5, 1.5],
     limits: {max_speed_xy: 1.8, max_speed_unknown: 0.9, max_speed_z: 0.3, max_yaw_rate: 0.6,
              max_acceleration: 1.5, max_yaw_acceleration: 0.8},
-    seed: 42, lead_s: 0.2, avoid_lower_ranked: false, stop_without_plan: false,
+    seed: 42, lead_s: 0.2, stagger: false, avoid_lower_ranked: false, stop_without_plan: false,
     known_vertical_motion: false, headings: [0.0, 1.5707963], speeds_z: [-0.3, 0.3], yaw_rates: [0.6],
     unknown_lookahead: 3.5, timing: {duration: 3.0, sample_dt: 0.05, min_ramp: 0.4},
     information: {sigma: 0.1, truncation_sigmas: 0, clamped_cells_known: false, redundant_fraction: 2.0,
@@ -85,6 +85,8 @@ TEST(PlannerYaml, EveryFieldReachesItsOption) {
   EXPECT_DOUBLE_EQ(p.limits.max_yaw_acceleration, 0.8);
   EXPECT_EQ(c.seed, 42u);
   EXPECT_DOUBLE_EQ(c.lead_s, 0.2);
+  EXPECT_FALSE(c.stagger);
+  EXPECT_TRUE(read("{}").stagger);  // the default
   EXPECT_FALSE(e.inter_robot.avoid_lower_ranked);
   EXPECT_FALSE(e.stop_without_plan);
   EXPECT_FALSE(e.known_vertical_motion);

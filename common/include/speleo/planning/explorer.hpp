@@ -21,11 +21,18 @@
 /// the map now holds (the 700 s sweeps' cave contacts, docs/evaluation.md). A
 /// caller replans whenever replan_due() says so (every PlannerOptions::replan_period seconds of its clock).
 ///
+/// Planning slots. By default the first slot is the start and the next ones follow every replan_period.
+/// With `replan_phase` the slots sit on the team clock instead, at replan_phase + k replan_period (k an
+/// integer; the first at or after the start): robots that share trajectories over a link with latency
+/// plan in turn rather than at once, so each plans against its peers' newest plans (robot_agent staggers
+/// a team's phases by rank: planner `stagger`).
+///
 /// The caller owns the clock (advance()) and the grid. The grid must hold the robot's position well inside
 /// its window (the collision checker treats space outside the window as blocking): recentre it before
 /// replanning.
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include "speleo/occupancy/occupancy_grid.hpp"
@@ -51,9 +58,17 @@ struct ExplorerOptions {
   bool stop_without_plan = true;
   /// Without a safe plan or a safe stop, stop anyway when the committed motion is blocked on the grid.
   bool emergency_stop = true;
+  /// Team-clock phase of the planning slots, in [0, replan_period) seconds (see above); none: the slots
+  /// start at the start.
+  std::optional<double> replan_phase;
   /// @throws std::invalid_argument naming the first bad field.
   void validate() const;
 };
+
+/// The staggered planning phase of the robot ranked @p own in a team of @p team (every robot's rank,
+/// @p own among them): of N robots the i-th in rank order (0 first) plans at i x @p period / N.
+/// @throws std::invalid_argument when @p own is not in @p team or @p period is not positive.
+[[nodiscard]] double staggered_phase(const RobotRank& own, const std::vector<RobotRank>& team, double period);
 
 /// What one replan() did.
 struct ExplorerCycle {

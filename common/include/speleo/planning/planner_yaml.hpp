@@ -125,6 +125,7 @@ inline void read_list(const io::yaml::Fields& f, const std::string& key, double 
           "limits",
           "seed",
           "lead_s",
+          "stagger",
           "avoid_lower_ranked",
           "stop_without_plan",
           "emergency_stop",
@@ -181,6 +182,7 @@ inline void read_list(const io::yaml::Fields& f, const std::string& key, double 
   c.explorer.known_vertical_motion = f.boolean("known_vertical_motion", c.explorer.known_vertical_motion);
   c.seed = static_cast<std::uint64_t>(f.integer("seed", static_cast<std::int64_t>(c.seed), 0, INT64_MAX));
   c.lead_s = f.number("lead_s", c.lead_s, 0.0, 0.9 * p.replan_period);
+  c.stagger = f.boolean("stagger", c.stagger);
   try {
     c.explorer.validate();
   } catch (const std::invalid_argument& e) {

@@ -95,7 +95,8 @@ class ExplorerLoop {
   std::uint64_t late_ = 0, waits_for_map_ = 0;
   bool finished_ = false;
   std::vector<double> plan_wall_ms_, plan_cpu_ms_;
-  std::vector<double> lateness_s_;  // each round against its slot (plan_lateness.hpp)
+  std::vector<double> lateness_s_;       // each round against its slot (plan_lateness.hpp)
+  std::vector<double> peer_plan_age_s_;  // each peer's newest known plan's age, at each cycle
   std::uint64_t skipped_slots_ = 0;
   planning::ExplorerStats explorer_stats_;
   std::thread thread_;

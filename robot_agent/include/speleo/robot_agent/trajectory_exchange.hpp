@@ -46,6 +46,8 @@ struct TrajectoryExchangeStats {
   std::uint64_t rejected = 0;  ///< invalid or from unknown robots
   std::uint64_t odometry_received = 0;
   std::map<std::uint32_t, std::uint64_t> received_by_peer;
+  /// Team seconds from each valid peer trajectory's first sample (its plan's publication) to its arrival.
+  std::vector<double> latency_s;
   /// Smallest distance between a peer's odometry position and this robot's position at its stamp.
   double min_peer_distance_m = std::numeric_limits<double>::infinity();
 };
@@ -65,6 +67,9 @@ class TrajectoryExchange {
   [[nodiscard]] bool publish(const std::vector<planning::FlatState>& states);
   /// Every peer with a trajectory or an odometry position, for the inter-robot check.
   [[nodiscard]] std::vector<planning::PeerTrajectory> peers() const;
+  /// For every peer whose trajectory has arrived, the team seconds from its first sample (when the peer
+  /// published that plan) to @p now: how old the newest plan this robot knows of that peer is.
+  [[nodiscard]] std::vector<double> plan_ages(double now) const;
   [[nodiscard]] TrajectoryExchangeStats stats() const;
 
  private:
