@@ -6,6 +6,7 @@
 
 #include "evaluate_bench.hpp"
 #include "explore_bench.hpp"
+#include "explore_merge.hpp"
 #include "gmm_bench.hpp"
 #include "mission_evaluate.hpp"
 
@@ -109,10 +110,17 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.05, 2.0));
   explore_cmd->add_option("--output", explore.output, "results folder")->required();
   explore_cmd->add_flag("--quiet", explore.quiet, "no progress bar");
+  speleo::bench::ExploreMergeOptions merge;
+  auto* merge_cmd = app.add_subcommand(
+      "explore-merge",
+      "parts of an explore sweep (other seeds, methods, rates) as one, with paired GMM - OG");
+  merge_cmd->add_option("--output", merge.output, "results folder")->required();
+  merge_cmd->add_option("inputs", merge.inputs, "folders written by speleo-bench explore")->required();
   CLI11_PARSE(app, argc, argv);
   try {
     if (gmm_cmd->parsed()) return speleo::bench::run_gmm_bench(gmm);
     if (explore_cmd->parsed()) return speleo::bench::run_explore_bench(explore);
+    if (merge_cmd->parsed()) return speleo::bench::run_explore_merge(merge);
     if (evaluate_cmd->parsed() && mission_opt->count() > 0) {
       mission.output = evaluate.output;
       mission.seed = evaluate.seed;

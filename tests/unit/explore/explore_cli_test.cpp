@@ -1,10 +1,12 @@
 // speleo-bench explore as a subprocess: the exact shape of time_to_coverage.json, its agreement with the
 // per-trial CSVs (recomputed here), the plots, and the modes it leaves to speleo-mission.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -45,6 +47,103 @@ std::vector<std::pair<double, double>> read_curve(const std::filesystem::path& p
     out.emplace_back(std::stod(t), std::stod(c));
   }
   return out;
+}
+
+/// A small fast sweep into @p out (gmm and og at 0.25 Mbit/s).
+speleo::test::CommandResult small_sweep(const std::filesystem::path& out, int trials, int seed,
+                                        const std::string& duration = "8") {
+  return run_command({bench(),
+                      "explore",
+                      "--robots",
+                      "2",
+                      "--method",
+                      "gmm,og",
+                      "--rate",
+                      "0.25",
+                      "--trials",
+                      std::to_string(trials),
+                      "--duration",
+                      duration,
+                      "--mode",
+                      "fast",
+                      "--seed",
+                      std::to_string(seed),
+                      "--budget",
+                      "10",
+                      "--world",
+                      "procedural:seed=3,length=60,branches=1,chambers=0",
+                      "--truth-resolution",
+                      "0.4",
+                      "--quiet",
+                      "--output",
+                      out.string()},
+                     600);
+}
+
+// Oracle: the same sweep run whole. Two halves of it (seeds 3-4 and 5-6), given out of order, merge into
+// what the whole sweep wrote: the same levels, trials and CSVs; the paired differences recomputed here.
+TEST(ExploreCli, MergedPartsAreTheWholeSweepWithPairedDifferences) {
+  ScratchDir dir;
+  const auto whole = dir.path() / "whole", a = dir.path() / "a", b = dir.path() / "b", m = dir.path() / "m";
+  for (const auto& [out, trials, seed] :
+       {std::tuple{whole, 4, 3}, std::tuple{a, 2, 3}, std::tuple{b, 2, 5}}) {
+    const auto r = small_sweep(out, trials, seed);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+  }
+  const auto r = run_command({bench(), "explore-merge", "--output", m.string(), b.string(), a.string()}, 120);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(json::parse(read_file(m / "time_to_coverage.json")),
+            json::parse(read_file(whole / "time_to_coverage.json")));
+  const json merged = json::parse(read_file(m / "summary.json"));
+  const json expected = json::parse(read_file(whole / "summary.json"));
+  ASSERT_EQ(merged["configurations"].size(), 2u);
+  for (std::size_t c = 0; c < 2; ++c) {
+    const json& mc = merged["configurations"][c];
+    const json& wc = expected["configurations"][c];
+    ASSERT_EQ(mc["method"], wc["method"]);
+    EXPECT_EQ(mc["trials_reaching_level"], wc["trials_reaching_level"]);
+    ASSERT_EQ(mc["trials"].size(), 4u);
+    for (std::size_t k = 0; k < 4; ++k) {
+      EXPECT_EQ(mc["trials"][k]["seed"], wc["trials"][k]["seed"]);
+      EXPECT_EQ(mc["trials"][k]["time_to_coverage_s"], wc["trials"][k]["time_to_coverage_s"]);
+      EXPECT_EQ(read_file(m / mc["trials"][k]["csv"].get<std::string>()),
+                read_file(whole / wc["trials"][k]["csv"].get<std::string>()));
+    }
+  }
+  // GMM - OG per seed, unreached counted at the 8 s duration; t_{0.975, 3} = 3.182.
+  const json& pairs = merged["paired_gmm_minus_og"]["0.25"];
+  for (const char* level : {"25", "50", "75", "85"}) {
+    std::vector<double> d;
+    for (std::size_t k = 0; k < 4; ++k) {
+      auto t = [&](std::size_t c) {
+        const json& v = expected["configurations"][c]["trials"][k]["time_to_coverage_s"][level];
+        return v.is_number() ? v.get<double>() : 8.0;
+      };
+      d.push_back(t(0) - t(1));  // configurations: gmm first, then og
+    }
+    const double mean = (d[0] + d[1] + d[2] + d[3]) / 4.0;
+    double ss = 0.0;
+    for (double x : d) ss += (x - mean) * (x - mean);
+    EXPECT_NEAR(pairs[level]["mean"].get<double>(), mean, 1e-9) << level;
+    EXPECT_NEAR(pairs[level]["ci95"].get<double>(), 3.182 * std::sqrt(ss / 3.0) / 2.0, 1e-3) << level;
+    EXPECT_EQ(pairs[level]["pairs"], 4);
+    EXPECT_EQ(pairs[level]["gmm_faster"], std::count_if(d.begin(), d.end(), [](double x) { return x < 0; }));
+  }
+  EXPECT_TRUE(std::filesystem::is_regular_file(m / "plots" / "coverage_gmm_0.25.png"));
+  EXPECT_EQ(merged["merged_from"].size(), 2u);
+
+  // A seed in two parts, or parts that differ in duration, are refused naming what and where.
+  const auto twice = run_command(
+      {bench(), "explore-merge", "--output", (dir.path() / "x").string(), a.string(), whole.string()}, 120);
+  EXPECT_EQ(twice.exit_code, 2) << twice.output;
+  EXPECT_NE(twice.output.find("seed 3 is in an earlier part"), std::string::npos) << twice.output;
+  const auto shorter = dir.path() / "short";
+  ASSERT_EQ(small_sweep(shorter, 1, 9, "4").exit_code, 0);
+  const auto differ = run_command(
+      {bench(), "explore-merge", "--output", (dir.path() / "y").string(), a.string(), shorter.string()}, 120);
+  EXPECT_EQ(differ.exit_code, 2) << differ.output;
+  EXPECT_NE(differ.output.find("duration_s is 4"), std::string::npos) << differ.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "y" / "summary.json"));
 }
 
 TEST(ExploreCli, WritesTimeToCoverageInTheIssuesShape) {
