@@ -3,6 +3,11 @@
 
 #include "speleo/qos/participant.hpp"
 
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <sstream>
 #include <stdexcept>
 
 #include <fastdds/rtps/participant/ParticipantDiscoveryInfo.h>
@@ -40,9 +45,53 @@ Participant::Participant(const ParticipantOptions& options, const std::filesyste
   }
 }
 
+namespace {
+
+[[nodiscard]] const char* status_name(
+    eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS s) {
+  using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+  switch (s) {
+    case Info::DISCOVERED_PARTICIPANT:
+      return "discovered";
+    case Info::CHANGED_QOS_PARTICIPANT:
+      return "changed";
+    case Info::REMOVED_PARTICIPANT:
+      return "removed";
+    case Info::DROPPED_PARTICIPANT:
+      return "dropped";
+  }
+  return "?";
+}
+
+/// UTC now as HH:MM:SS.mmm, to line the processes' logs up.
+[[nodiscard]] std::string utc_now() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%02d:%02d:%02d.%03d", tm.tm_hour, tm.tm_min, tm.tm_sec,
+                static_cast<int>(ms));
+  return buf;
+}
+
+}  // namespace
+
 void Participant::Listener::on_participant_discovery(
     DomainParticipant* participant, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) {
-  if (owner_.server_watch_) owner_.server_watch_->on_participant_discovery(participant, std::move(info));
+  if (!owner_.server_watch_) return;
+  // Through a discovery server, who joins and leaves is rare and what an operator debugging a link wants
+  // to see (a robot that drops out and never comes back: README "Link outages").
+  if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::CHANGED_QOS_PARTICIPANT) {
+    std::ostringstream line;
+    line << utc_now() << " dds: " << owner_.options_.name << ": participant "
+         << info.info.m_participantName.to_string() << " (" << info.info.m_guid.guidPrefix << ") "
+         << status_name(info.status) << "\n";
+    std::clog << line.str() << std::flush;
+  }
+  owner_.server_watch_->on_participant_discovery(participant, std::move(info));
 }
 
 void Participant::Listener::on_publisher_discovery(DomainParticipant* participant,

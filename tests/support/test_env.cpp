@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -52,6 +53,10 @@ ScratchDir::ScratchDir() {
 }
 
 ScratchDir::~ScratchDir() {
+  if (std::getenv("SPELEO_KEEP_SCRATCH") != nullptr) {  // for a post-mortem
+    std::cerr << "kept scratch folder " << path_ << std::endl;
+    return;
+  }
   std::error_code ec;
   std::filesystem::remove_all(path_, ec);
 }
