@@ -151,6 +151,12 @@
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <deadline><period><sec>1</sec><nanosec>0</nanosec></period></deadline>
       </qos>
+      <!-- Heartbeats every 100 ms while a plan is unacknowledged: a plan lost on a full link is repaired
+           within ~0.1 s instead of waiting for the default 3 s heartbeat or the next plan 1 s later (behind
+           a tc tbf, trajectory latency reached 1.9 s with the default). -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
     </data_writer>
 
     <data_reader profile_name="speleo_trajectory_reader">

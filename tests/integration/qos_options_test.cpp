@@ -60,6 +60,9 @@ TEST(QosProfiles, EveryTopicHasAWriterAndAReaderProfileWithTheDocumentedPolicies
   EXPECT_EQ(traj.reliability().kind, RELIABLE_RELIABILITY_QOS);
   EXPECT_EQ(traj.history().depth, 1);
   EXPECT_EQ(traj.deadline().period, eprosima::fastrtps::Duration_t(1, 0));
+  // A lost plan repaired within ~0.1 s, as a keyframe (not the 3 s default heartbeat).
+  EXPECT_EQ(traj.reliable_writer_qos().times.heartbeatPeriod, eprosima::fastrtps::Duration_t(0, 100000000));
+  EXPECT_EQ(kf.reliable_writer_qos().times.heartbeatPeriod, eprosima::fastrtps::Duration_t(0, 100000000));
   EXPECT_THROW((void)writer_qos(*pub, "no_such_profile"), std::runtime_error);
 }
 
