@@ -4,6 +4,7 @@
 #include "explore_merge.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <iostream>
 #include <map>
@@ -135,12 +136,29 @@ struct Config {
   return true;
 }
 
-/// {"25": {"mean", "ci95", "pairs", "gmm_faster"}, ...} over the seeds both methods ran.
+/// Two-sided exact binomial sign test: the chance, with no difference between the methods (each pair's
+/// sign a fair coin), of a split at least as uneven as @p faster of @p n (ties left out of @p n).
+[[nodiscard]] double sign_test_p(std::size_t faster, std::size_t n) {
+  if (n == 0) return 1.0;
+  const std::size_t k = std::max(faster, n - faster);
+  if (2 * k == n) return 1.0;  // an even split: every pattern is at least as uneven
+  double tail = 0.0;           // P(X >= k), X ~ Binomial(n, 1/2), each term from logs
+  for (std::size_t i = k; i <= n; ++i) {
+    const double log_c = std::lgamma(static_cast<double>(n) + 1.0) -
+                         std::lgamma(static_cast<double>(i) + 1.0) -
+                         std::lgamma(static_cast<double>(n - i) + 1.0);
+    tail += std::exp(log_c - static_cast<double>(n) * std::log(2.0));
+  }
+  return std::min(1.0, 2.0 * tail);
+}
+
+/// {"25": {"mean", "ci95", "pairs", "gmm_faster", "ties", "sign_test_p"}, ...} over the seeds both methods
+/// ran.
 [[nodiscard]] json paired(const Config& gmm, const Config& og, double duration) {
   json out = json::object();
   for (const char* level : kCoverageLevelKeys) {
     std::vector<std::optional<double>> diffs;
-    std::size_t faster = 0;
+    std::size_t faster = 0, ties = 0;
     for (const Trial& g : gmm.trials) {
       for (const Trial& o : og.trials) {
         if (o.seed != g.seed) continue;
@@ -148,14 +166,14 @@ struct Config {
             level_time(g.record, level).value_or(duration) - level_time(o.record, level).value_or(duration);
         diffs.push_back(d);
         faster += d < 0.0 ? 1 : 0;
+        ties += d == 0.0 ? 1 : 0;
       }
     }
     if (diffs.empty()) return json(nullptr);
     const explore::LevelSummary s = explore::summarise(diffs, duration);
-    out[level] = {{"mean", s.mean},
-                  {"ci95", s.ci95 ? json(*s.ci95) : json(nullptr)},
-                  {"pairs", diffs.size()},
-                  {"gmm_faster", faster}};
+    out[level] = {{"mean", s.mean},        {"ci95", s.ci95 ? json(*s.ci95) : json(nullptr)},
+                  {"pairs", diffs.size()}, {"gmm_faster", faster},
+                  {"ties", ties},          {"sign_test_p", sign_test_p(faster, diffs.size() - ties)}};
   }
   return out;
 }

@@ -9,7 +9,8 @@
 /// plots (fast-mode CSVs), and two things the parts alone cannot give:
 ///  - `paired`: for each rate run with both gmm and og, GMM's time minus OG's on the same seeds, per level
 ///    (mean and 95 % half-width over the pairs, unreached levels counted at the duration as in the means,
-///    and in how many pairs GMM was faster);
+///    in how many pairs GMM was faster, and the two-sided exact binomial sign test of that split, which
+///    asks nothing of the differences' distribution);
 ///  - `collisions`: per configuration, the trials with cave or robot contact and the steps of each.
 
 #include <filesystem>

@@ -127,7 +127,19 @@ TEST(ExploreCli, MergedPartsAreTheWholeSweepWithPairedDifferences) {
     EXPECT_NEAR(pairs[level]["mean"].get<double>(), mean, 1e-9) << level;
     EXPECT_NEAR(pairs[level]["ci95"].get<double>(), 3.182 * std::sqrt(ss / 3.0) / 2.0, 1e-3) << level;
     EXPECT_EQ(pairs[level]["pairs"], 4);
-    EXPECT_EQ(pairs[level]["gmm_faster"], std::count_if(d.begin(), d.end(), [](double x) { return x < 0; }));
+    const auto faster = std::count_if(d.begin(), d.end(), [](double x) { return x < 0; });
+    const auto ties = std::count_if(d.begin(), d.end(), [](double x) { return x == 0; });
+    EXPECT_EQ(pairs[level]["gmm_faster"], faster);
+    EXPECT_EQ(pairs[level]["ties"], ties);
+    // Sign test by enumeration: every one of the 2^n sign patterns of the n untied pairs.
+    const int n = static_cast<int>(4 - ties);
+    int as_uneven = 0;
+    for (int mask = 0; mask < (1 << n); ++mask) {
+      const int f = __builtin_popcount(static_cast<unsigned>(mask));
+      as_uneven += std::abs(2 * f - n) >= std::abs(2 * static_cast<int>(faster) - n) ? 1 : 0;
+    }
+    EXPECT_NEAR(pairs[level]["sign_test_p"].get<double>(), static_cast<double>(as_uneven) / (1 << n), 1e-12)
+        << level;
   }
   EXPECT_TRUE(std::filesystem::is_regular_file(m / "plots" / "coverage_gmm_0.25.png"));
   EXPECT_EQ(merged["merged_from"].size(), 2u);
