@@ -10,6 +10,7 @@
 #include <string>
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/log/Log.hpp>
 
 namespace speleo::qos {
 
@@ -18,10 +19,27 @@ std::filesystem::path default_profiles_file() {
   return SPELEO_QOS_PROFILES_FILE;
 }
 
+void apply_dds_log_verbosity() {
+  using eprosima::fastdds::dds::Log;
+  const char* env = std::getenv("SPELEO_DDS_LOG");
+  if (env == nullptr || *env == '\0') return;
+  const std::string v = env;
+  if (v == "error") {
+    Log::SetVerbosity(Log::Kind::Error);
+  } else if (v == "warning") {
+    Log::SetVerbosity(Log::Kind::Warning);
+  } else if (v == "info") {
+    Log::SetVerbosity(Log::Kind::Info);  // Info lines only where the library was built with them
+  } else {
+    throw std::runtime_error("SPELEO_DDS_LOG: expected error, warning or info, got '" + v + "'");
+  }
+}
+
 void load_profiles(const std::filesystem::path& file) {
   static std::mutex mutex;
   static std::set<std::filesystem::path> loaded;
   const std::lock_guard lock(mutex);
+  if (loaded.empty()) apply_dds_log_verbosity();
   if (loaded.contains(file)) return;
   if (!std::filesystem::is_regular_file(file)) {
     throw std::runtime_error("qos profiles: no file " + file.string());

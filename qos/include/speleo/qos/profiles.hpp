@@ -17,8 +17,13 @@ namespace speleo::qos {
 /// qos/profiles/speleo_qos.xml as configured at build time.
 [[nodiscard]] std::filesystem::path default_profiles_file();
 
+/// @brief Fast DDS's log verbosity from $SPELEO_DDS_LOG (error, Fast DDS's default; warning; info, where the
+/// library was built with info lines); unset or empty: left as it is.
+/// @throws std::runtime_error naming the variable for any other value.
+void apply_dds_log_verbosity();
+
 /// @brief Loads @p file into the DomainParticipantFactory (once per path per process; later calls are
-/// no-ops).
+/// no-ops). The first call applies $SPELEO_DDS_LOG (apply_dds_log_verbosity).
 /// @throws std::runtime_error when the file is missing or Fast DDS refuses it.
 void load_profiles(const std::filesystem::path& file = default_profiles_file());
 
