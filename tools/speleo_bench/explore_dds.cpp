@@ -54,8 +54,14 @@ void on_stop_signal(int) {
   g_stop = true;
 }
 
-/// --mode tc: the share of the tbf rate given to each robot's map flow controller.
-constexpr double kTcMapShare = 0.8;
+/// --mode tc: the share of the tbf rate given to each robot's map flow controller. What shares the link
+/// outside it, for 2 robots at 0.25 Mbit/s (each sample unicast to the peer and the mothership): the map
+/// writer's 96 B heartbeats at 10 Hz (15 kbit/s), odometry at 10 Hz (~27 kbit/s), trajectories at 1 Hz
+/// (~18 kbit/s), status, acknowledgements of the peer's map and discovery (~17 kbit/s): about 77 kbit/s,
+/// 0.31 of the link. At 0.8 (0.4 per destination) the robot's egress needed ~277 kbit/s of its 250: the
+/// tbf's 2 s queue filled, acknowledgements and repairs waited behind it, and two OG trials of four never
+/// drained (plans and odometry 2 s late, 2026-12-21). At 0.6 the link carries ~227 kbit/s, 0.91 of it.
+constexpr double kTcMapShare = 0.6;
 /// --mode tc: the namespaces' veth MTU (deploy/netns/speleo-netns.sh leaves Linux's 1500).
 constexpr std::uint32_t kTcMtuBytes = 1500;
 

@@ -29,7 +29,7 @@
 /// up PREFIX SUBNET robot<ID>:<10 + ID>:<rate>kbit ... mothership:20 before the trial, down after it; root or
 /// CAP_NET_ADMIN needed, else exit 77 before any trial): each robot's veth shaped by tc tbf at the rate in
 /// both directions (none for unlimited), discovery through a Fast DDS discovery server in the bridge's
-/// namespace, and each robot's map traffic under a flow controller at kTcMapShare (0.8) of the rate divided
+/// namespace, and each robot's map traffic under a flow controller at kTcMapShare (0.6) of the rate divided
 /// by its map readers (the peers and the mothership: a datagram is charged once however many it goes to),
 /// datagrams capped at the veths' 1500-byte MTU (without the controller, Fast DDS's unpaced bursts into the
 /// tbf lost keyframes and the peers' odometry leases; with 64 kB datagrams or the undivided share, OG never
