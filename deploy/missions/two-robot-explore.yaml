@@ -33,6 +33,7 @@ planner:
   collision_radius: 0.5      # clearance to the grid's occupied voxels
   unknown: free
   lead_s: 0.3
+  stagger: true              # plan in turn: robot 1 at 0.0, robot 2 at 0.5 s of each 1 s team period
 robots:
   - id: 1
     start_transform: [3.88, 0.91, -0.13, 0.0, 0.0, 0.2]
