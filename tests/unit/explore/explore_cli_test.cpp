@@ -49,9 +49,10 @@ std::vector<std::pair<double, double>> read_curve(const std::filesystem::path& p
   return out;
 }
 
-/// A small fast sweep into @p out (gmm and og at 0.25 Mbit/s).
+/// A small fast sweep into @p out: gmm and og at @p rates (Mbit/s list), 10 MCTS iterations, a short cave.
 speleo::test::CommandResult small_sweep(const std::filesystem::path& out, int trials, int seed,
-                                        const std::string& duration = "8") {
+                                        const std::string& duration = "8",
+                                        const std::string& rates = "0.25") {
   return run_command({bench(),
                       "explore",
                       "--robots",
@@ -59,7 +60,7 @@ speleo::test::CommandResult small_sweep(const std::filesystem::path& out, int tr
                       "--method",
                       "gmm,og",
                       "--rate",
-                      "0.25",
+                      rates,
                       "--trials",
                       std::to_string(trials),
                       "--duration",
@@ -160,32 +161,7 @@ TEST(ExploreCli, MergedPartsAreTheWholeSweepWithPairedDifferences) {
 
 TEST(ExploreCli, WritesTimeToCoverageInTheIssuesShape) {
   ScratchDir dir;
-  const auto r = run_command({bench(),
-                              "explore",
-                              "--robots",
-                              "2",
-                              "--method",
-                              "gmm,og",
-                              "--rate",
-                              "0.25,unlimited",
-                              "--trials",
-                              "2",
-                              "--duration",
-                              "6",
-                              "--mode",
-                              "fast",
-                              "--seed",
-                              "3",
-                              "--budget",
-                              "10",
-                              "--world",
-                              "procedural:seed=3,length=60,branches=1,chambers=0",
-                              "--truth-resolution",
-                              "0.4",
-                              "--quiet",
-                              "--output",
-                              dir.path().string()},
-                             600);
+  const auto r = small_sweep(dir.path(), 2, 3, "6", "0.25,unlimited");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const json ttc = json::parse(read_file(dir.path() / "time_to_coverage.json"));
   const json summary = json::parse(read_file(dir.path() / "summary.json"));
