@@ -18,6 +18,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <map>
@@ -293,10 +294,33 @@ TEST_F(SecuredMission, MissingIdentityOrFolderIsRefusedNamingTheFileAndTheField)
   ASSERT_EQ(configs.exit_code, 0) << configs.output;
   const std::string robot2 = speleo::test::read_file(dir_.path() / "hosts" / "robot2" / "robot2.yaml");
   EXPECT_NE(robot2.find("identity: robot_2"), std::string::npos) << robot2;
-  EXPECT_NE(robot2.find("folder: " + partial.string()), std::string::npos) << robot2;
+  EXPECT_NE(robot2.find("folder: /etc/speleo/pki"), std::string::npos) << robot2;
   const std::string ms_yaml =
       speleo::test::read_file(dir_.path() / "hosts" / "mothership" / "mothership.yaml");
   EXPECT_NE(ms_yaml.find("identity: mothership"), std::string::npos) << ms_yaml;
+  // Each host carries its own part of the PKI, byte for byte: the CA certificates, the governance and its
+  // identity's files, the private key readable by its owner only; no CA key, no other host's identity.
+  const std::map<std::string, std::string> roles = {
+      {"robot1", "robot_1"}, {"robot2", "robot_2"}, {"mothership", "mothership"}};
+  for (const auto& [role, identity] : roles) {
+    SCOPED_TRACE(role);
+    const std::filesystem::path part = dir_.path() / "hosts" / role / "pki";
+    std::vector<std::string> files;
+    for (const auto& e : std::filesystem::recursive_directory_iterator(part))
+      if (e.is_regular_file()) files.push_back(std::filesystem::relative(e.path(), part).string());
+    std::sort(files.begin(), files.end());
+    const std::vector<std::string> expected = {"ca/identity_ca.pem",  "ca/permissions_ca.pem",
+                                               "governance.p7s",      identity + "/cert.pem",
+                                               identity + "/key.pem", identity + "/permissions.p7s"};
+    std::vector<std::string> sorted = expected;
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(files, sorted);
+    for (const std::string& f : expected)
+      EXPECT_EQ(speleo::test::read_file(part / f), speleo::test::read_file(partial / f)) << f;
+    const auto perms = std::filesystem::status(part / identity / "key.pem").permissions();
+    EXPECT_EQ(perms & (std::filesystem::perms::group_all | std::filesystem::perms::others_all),
+              std::filesystem::perms::none);
+  }
   const std::filesystem::path unnamed = write_mission(172, "{enabled: true}", false);
   expect_refused(
       {mission_bin().string(), "configs", unnamed.string(), "--output", (dir_.path() / "h2").string()},

@@ -10,6 +10,7 @@
 
 #include "speleo/io/atomic_file.hpp"
 #include "speleo/io/read_error.hpp"
+#include "speleo/io/security_fields.hpp"
 
 namespace speleo::mission {
 namespace {
@@ -20,6 +21,25 @@ namespace {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+/// Where each host's part of the mission PKI goes (DIR/<role>/pki/ copied to /etc/speleo/pki/).
+constexpr const char* kHostPkiFolder = "/etc/speleo/pki";
+
+/// Copies @p identity's part of the PKI in @p pki into @p out: the two CA certificates, the signed
+/// governance and the identity's certificate, private key (owner-only) and signed permissions. Never the
+/// CAs' private keys nor another identity's files.
+void copy_pki_part(const std::filesystem::path& pki, const std::string& identity,
+                   const std::filesystem::path& out, std::vector<std::filesystem::path>& written) {
+  for (const auto& [what, from] : io::security_files(pki, identity)) {
+    const std::filesystem::path to = out / std::filesystem::relative(from, pki);
+    std::filesystem::create_directories(to.parent_path());
+    io::write_file_atomic(to, read_all(from));
+    if (what == "private_key")
+      std::filesystem::permissions(to,
+                                   std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
+    written.push_back(to);
+  }
 }
 
 [[nodiscard]] std::string join(const std::vector<std::string>& args) {
@@ -56,15 +76,22 @@ std::string discovery_server_xml(const MissionOptions& m) {
   return x.str();
 }
 
-std::vector<std::filesystem::path> write_host_configs(const MissionOptions& m,
+std::vector<std::filesystem::path> write_host_configs(const MissionOptions& mission,
                                                       const std::filesystem::path& dir,
                                                       std::uint64_t epoch_ns) {
-  if (m.security.enabled && m.security.folder.empty())
+  if (mission.security.enabled && mission.security.folder.empty())
     throw io::ReadError(
-        m.file,
-        "dds.security.folder: a multi-host mission's configs name the PKI every host has a copy of "
-        "(make it with deploy/security/make-mission-pki.sh)");
+        mission.file,
+        "dds.security.folder: a multi-host mission's configs need its PKI, each host's part of which they "
+        "carry (make it with deploy/security/make-mission-pki.sh)");
+  // Secured: each host's files name /etc/speleo/pki, and DIR/<role>/pki holds that host's part only.
+  MissionOptions m = mission;
+  if (m.security.enabled) m.security.folder = kHostPkiFolder;
   std::vector<std::filesystem::path> written;
+  const auto pki_part = [&](const std::string& role, const std::string& identity) {
+    if (mission.security.enabled)
+      copy_pki_part(mission.security.folder, identity, dir / role / "pki", written);
+  };
   const auto put = [&](const std::filesystem::path& p, const std::string& text) {
     std::filesystem::create_directories(p.parent_path());
     io::write_file_atomic(p, text);
@@ -73,9 +100,12 @@ std::vector<std::filesystem::path> write_host_configs(const MissionOptions& m,
   for (std::size_t i = 0; i < m.robots.size(); ++i) {
     const std::string role = "robot" + std::to_string(m.robots[i].id);
     put(dir / role / (role + ".yaml"), robot_config_yaml(m, i));
+    pki_part(role, "robot_" + std::to_string(m.robots[i].id));
   }
-  if (m.mothership.enabled)
+  if (m.mothership.enabled) {
     put(dir / "mothership" / "mothership.yaml", mothership_config_yaml(m, "/var/lib/speleo/mothership"));
+    pki_part("mothership", "mothership");
+  }
   if (m.relay) {
     const std::string mission_text = m.security.enabled ? relay_mission_yaml(m) : read_all(m.file);
     for (const std::string role : {"relay", "earth"}) {
@@ -88,6 +118,7 @@ std::vector<std::filesystem::path> write_host_configs(const MissionOptions& m,
           "# Written by speleo-mission configs: the mission clock (shared by relay and Earth) and DDS args\n"
           "SPELEO_EPOCH_NS=" +
               std::to_string(epoch_ns) + "\n" + var + "=" + join(dds) + "\n");
+      pki_part(role, role);  // the relay's identity is relay, the Earth station's earth
     }
   }
   if (m.network.discovery_server) put(dir / "discovery" / "discovery_server.xml", discovery_server_xml(m));

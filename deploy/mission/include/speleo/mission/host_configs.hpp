@@ -13,6 +13,10 @@
 /// address and port) |
 ///
 /// relay/ and earth/ only when the mission has a relay: section, discovery/ only with dds.discovery.
+/// Secured (dds.security with a folder): every role's files name /etc/speleo/pki, and DIR/<role>/pki/ holds
+/// that host's part of the mission PKI only: ca/identity_ca.pem, ca/permissions_ca.pem, governance.p7s and
+/// <identity>/{cert.pem, key.pem (mode 0600), permissions.p7s} (identities robot_<ID>, mothership, relay,
+/// earth). Neither the CAs' private keys nor another host's key leave the folder the PKI was made in.
 
 #include <cstdint>
 #include <filesystem>
