@@ -98,7 +98,11 @@ int publish_keyframes(const PublishKeyframesOptions& o) {
   std::optional<qos::LinkPacerOptions> pacing;
   qos::WireCost wire_cost;
   if (o.link_budget_bytes > 0) {
-    part.link_budget = qos::LinkBudget{o.link_budget_bytes, o.link_budget_period_ms, o.link_mtu_bytes};
+    qos::LinkBudget budget;
+    budget.bytes_per_period = o.link_budget_bytes;
+    budget.period_ms = o.link_budget_period_ms;
+    budget.mtu_bytes = o.link_mtu_bytes;
+    part.link_budget = budget;
     if (o.pace) {
       // The pacer holds the budget; the flow controller stays as a hard bound above it (1 s period, so a
       // sample is never cut to a 100 ms budget's size and its period stretch costs ~1 %, not 4-33 %).

@@ -267,8 +267,9 @@ TEST(Scheduler, EveryByteIsDeliveredQueuedInTransitOrDroppedWithAReason) {
     for (std::size_t h = 0; h < chain.stats().size(); ++h) {
       const HopStats& s = chain.stats()[h];
       EXPECT_EQ(s.offered_bytes, s.delivered_bytes + s.queued_bytes + s.dropped_total()) << h;
-      if (h + 1 < chain.stats().size())
+      if (h + 1 < chain.stats().size()) {
         EXPECT_EQ(s.delivered_bytes, chain.stats()[h + 1].offered_bytes + s.in_transit_bytes) << h;
+      }
       dropped += s.dropped_total();
       queued += s.queued_bytes;
       transit += s.in_transit_bytes;

@@ -48,7 +48,9 @@ TEST(StallWatch, APeerWhoseStatusIsStaleIsNotStalledItsLinkIsDown) {
   for (int s = 20; s <= 35; ++s) {
     watch.on_status(2, 12, t0 + milliseconds(1000 * s));
     if (s == 25) watch.on_samples(2, 8, t0 + milliseconds(25'000));
-    if (s == 34) EXPECT_FALSE(watch.take_stalled(t0 + milliseconds(34'999)));
+    if (s == 34) {
+      EXPECT_FALSE(watch.take_stalled(t0 + milliseconds(34'999)));
+    }
   }
   const auto why = watch.take_stalled(t0 + milliseconds(35'000));
   ASSERT_TRUE(why);
