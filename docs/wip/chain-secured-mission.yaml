@@ -13,6 +13,8 @@ dds:
   domain_id: 125
   transport: udp
   initial_peers: [10.77.125.11, 10.77.125.12, 10.77.125.20, 10.77.125.30, 10.77.125.40]
+  initial_peers_range: 2       # one participant per host here (the relay host runs a few: they find each other)
+  peers_by_role: true          # robots never discover the relay chain: no handshakes of theirs on the robots' links
   security: {enabled: true}   # no folder: speleo-mission makes the mission PKI in DIR/pki
 hosts:
   robot1: {address: 10.77.125.11, netns: spl125-robot1}

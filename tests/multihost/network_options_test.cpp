@@ -113,6 +113,52 @@ TEST(MissionHosts, EachProcessGetsItsHostsInterfaceAndTheServer) {
   EXPECT_FALSE(mission::network_of(m, "mothership").interfaces.has_value()) << "no host: the defaults";
 }
 
+// peers_by_role: each role keeps the listed peers on its own host and its partners' hosts (robots: robots and
+// the mothership; mothership: robots and relay; relay: mothership and Earth; Earth: relay), and listed
+// addresses of no host; the range reaches every process (robot and mothership configs, the relay's args).
+TEST(MissionHosts, PeersByRoleGiveEachProcessOnlyThePeersItExchangesWith) {
+  ScratchDir dir;
+  const std::string robots =
+      "robots:\n  - {id: 1, start_transform: [0, 0, 0, 0, 0, 0],\n"
+      "     input: {kind: flight, world: procedural, waypoints: [[0, 0, 0]]}}\n"
+      "  - {id: 2, start_transform: [0, 0, 0, 0, 0, 0],\n"
+      "     input: {kind: flight, world: procedural, waypoints: [[0, 0, 0]]}}\n";
+  write_file(dir / "m.yaml",
+             "mission: m\ndds: {domain_id: 3, initial_peers: [10.0.0.11, 10.0.0.12, 10.0.0.20, 10.0.0.30, "
+             "10.0.0.40, 10.0.0.99], initial_peers_range: 2, peers_by_role: true}\n"
+             "hosts: {robot1: {address: 10.0.0.11}, robot2: {address: 10.0.0.12}, mothership: {address: "
+             "10.0.0.20}, relay: {address: 10.0.0.30}, earth: {address: 10.0.0.40}}\n" +
+                 robots);
+  const mission::MissionOptions m = mission::load_mission(dir / "m.yaml");
+  using L = std::vector<std::string>;
+  const L robot_peers = {"10.0.0.11", "10.0.0.12", "10.0.0.20", "10.0.0.99"};
+  EXPECT_EQ(mission::network_of(m, "robot1").initial_peers, robot_peers);
+  EXPECT_EQ(mission::network_of(m, "robot2").initial_peers, robot_peers);
+  EXPECT_EQ(mission::network_of(m, "mothership").initial_peers,
+            (L{"10.0.0.11", "10.0.0.12", "10.0.0.20", "10.0.0.30", "10.0.0.99"}));
+  EXPECT_EQ(mission::network_of(m, "relay").initial_peers,
+            (L{"10.0.0.20", "10.0.0.30", "10.0.0.40", "10.0.0.99"}));
+  EXPECT_EQ(mission::network_of(m, "earth").initial_peers, (L{"10.0.0.30", "10.0.0.40", "10.0.0.99"}));
+  write_file(dir / "robot.yaml", mission::robot_config_yaml(m, 0));
+  const robot_agent::RobotOptions r = robot_agent::load_robot_options(dir / "robot.yaml");
+  EXPECT_EQ(r.dds.transport.initial_peers, robot_peers);
+  EXPECT_EQ(r.dds.transport.max_initial_peers_range, 2u);
+  const L want = {"--interface", "10.0.0.40", "--peer",    "10.0.0.30",     "--peer",
+                  "10.0.0.40",   "--peer",    "10.0.0.99", "--peers-range", "2"};
+  EXPECT_EQ(mission::relay_network_args(m, "earth"), want);
+  // Without the flag every process keeps the whole list; the flag without initial peers is refused.
+  write_file(dir / "plain.yaml",
+             "mission: m\ndds: {domain_id: 3, initial_peers: [10.0.0.11, 10.0.0.40]}\n"
+             "hosts: {robot1: {address: 10.0.0.11}, earth: {address: 10.0.0.40}}\n" +
+                 robots);
+  EXPECT_EQ(mission::network_of(mission::load_mission(dir / "plain.yaml"), "robot1").initial_peers,
+            (L{"10.0.0.11", "10.0.0.40"}));
+  EXPECT_NE(mission_error("dds: {domain_id: 1, peers_by_role: true}\n").find("dds.peers_by_role"),
+            std::string::npos);
+  EXPECT_NE(mission_error("dds: {domain_id: 1, initial_peers_range: 0}\n").find("dds.initial_peers_range"),
+            std::string::npos);
+}
+
 /// The robot config speleo-mission writes for robot 1 of a mission whose dds: section is @p dds, read back.
 [[nodiscard]] robot_agent::RobotOptions robot_of(const ScratchDir& dir, const std::string& dds) {
   write_file(dir / "m.yaml", "mission: m\ndds: " + dds +

@@ -211,9 +211,12 @@ MissionOptions load_mission(const std::filesystem::path& path) {
 
   const Fields dds = top.child("dds", true);
   std::set<std::string> dds_keys = io::yaml::dds_network_keys();
-  dds_keys.insert({"domain_id", "transport", "peer_stall_timeout_s", "security"});
+  dds_keys.insert({"domain_id", "transport", "peer_stall_timeout_s", "security", "peers_by_role"});
   dds.only(dds_keys);
   m.network = io::yaml::read_dds_network(dds);
+  m.peers_by_role = dds.boolean("peers_by_role", false);
+  if (m.peers_by_role && !m.network.initial_peers)
+    dds.fail("peers_by_role", "needs dds.initial_peers (and hosts:) to choose from");
   m.domain_id = static_cast<std::uint32_t>(dds.integer("domain_id", 0, 0, 232, true));
   m.transport = dds.text("transport", m.transport);
   m.peer_stall_timeout_s = dds.number("peer_stall_timeout_s", m.peer_stall_timeout_s, 0.0, 86400.0);
@@ -480,10 +483,41 @@ std::string relay_mission_yaml(const MissionOptions& m) {
   return std::string(out.c_str()) + "\n";
 }
 
+namespace {
+
+/// The roles @p role exchanges data with (MissionOptions::peers_by_role).
+[[nodiscard]] bool exchanges_with(const std::string& role, const std::string& other) {
+  const auto robot = [](const std::string& r) { return r.rfind("robot", 0) == 0; };
+  if (robot(role)) return robot(other) || other == "mothership";
+  if (role == "mothership") return robot(other) || other == "relay";
+  if (role == "relay") return other == "mothership" || other == "earth";
+  if (role == "earth") return other == "relay";
+  return true;
+}
+
+/// @p m's initial peers as @p role sees them with peers_by_role: its own host's, its partners' hosts', and
+/// the listed addresses of no host.
+[[nodiscard]] std::vector<std::string> peers_of(const MissionOptions& m, const std::string& role) {
+  std::vector<std::string> out;
+  for (const std::string& address : *m.network.initial_peers) {
+    bool known = false, wanted = false;
+    for (const auto& [other, host] : m.hosts) {
+      if (host.address != address) continue;
+      known = true;
+      wanted = wanted || other == role || exchanges_with(role, other);
+    }
+    if (!known || wanted) out.push_back(address);
+  }
+  return out;
+}
+
+}  // namespace
+
 io::yaml::DdsNetworkFields network_of(const MissionOptions& m, const std::string& role) {
   io::yaml::DdsNetworkFields net = m.network;
   const auto it = m.hosts.find(role);
   if (it != m.hosts.end()) net.interfaces = std::vector<std::string>{it->second.address};
+  if (m.peers_by_role && net.initial_peers) net.initial_peers = peers_of(m, role);
   return net;
 }
 
@@ -496,6 +530,8 @@ std::vector<std::string> relay_network_args(const MissionOptions& m, const std::
   for (const std::string& a : net.initial_peers.value_or(std::vector<std::string>{})) {
     args.insert(args.end(), {"--peer", a});
   }
+  if (net.initial_peers_range)
+    args.insert(args.end(), {"--peers-range", std::to_string(*net.initial_peers_range)});
   if (net.discovery_server) {
     args.insert(args.end(), {"--discovery-server", *net.discovery_server, "--discovery-server-id",
                              std::to_string(net.discovery_server_id)});

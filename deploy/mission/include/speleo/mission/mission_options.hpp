@@ -166,7 +166,14 @@ struct MissionOptions {
   /// `dds.peer_stall_timeout_s`: each robot's dds.stall_timeout_s (robot_options.hpp; 0: off)
   double peer_stall_timeout_s = 10.0;
   io::yaml::DdsNetworkFields network;  ///< dds: interfaces, initial_peers, discovery (defaults: loopback)
-  MissionSecurity security;            ///< dds.security
+  /// dds.peers_by_role: each role's initial peers are only the listed ones on its own host and on the hosts
+  /// of the roles it exchanges data with (robots: robots and the mothership; mothership: robots and the
+  /// relay; relay: mothership and Earth; Earth: relay); listed addresses of no host stay in every list.
+  /// Simple discovery is not transitive, so robots then never discover the relay chain's participants: with
+  /// DDS Security every discovered pair runs a ~5 kB-per-message handshake, and the relay host's
+  /// participants' handshakes, resent every 0.5 s, filled the robots' 250 kbit/s links (docs/wip/README.md).
+  bool peers_by_role = false;
+  MissionSecurity security;  ///< dds.security
   /// hosts: by role ("robot1", "mothership", "relay", "earth", "discovery"). With a `discovery` host and
   /// dds.discovery set, speleo-mission starts fast-discovery-server there.
   std::map<std::string, MissionHost> hosts;
