@@ -38,19 +38,30 @@ void expect_same_keyframe(const gmm::KeyframeGmm& earth, const gmm::KeyframeGmm&
   }
 }
 
-TEST(MultiHost, TwoRobotsMothershipRelayAndEarthOnShapedLinksThroughTheDiscoveryServer) {
-  if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
+/// The chain of @p file in namespaces PREFIX-* on @p subnet: runs it until every robot is done and the
+/// mothership holds everything, then checks the journal, the relay's accounting and the Earth map.
+void run_chain(const std::string& prefix, const std::string& subnet, const std::string& file) {
   ScratchDir dir;
-  const NetnsLab lab("spl120", "10.77.120",
+  const NetnsLab lab(prefix, subnet,
                      {"robot1:11:250kbit", "robot2:12:250kbit", "mothership:20", "relay:30", "earth:40"});
   const std::filesystem::path out = dir / "mission";
-  auto mission = start_mission(multihost_mission("chain-mission.yaml"), out);
+  auto mission = start_mission(multihost_mission(file), out);
   const std::vector<std::uint32_t> robots = {1, 2};
   MissionProgress progress;
+  // Each robot has applied some of its peer's keyframes too (secured, the robots' own handshake comes after
+  // the mothership's: their exchange can lag the mothership's by tens of seconds).
+  const auto peers_heard = [&] {
+    for (std::uint32_t id : robots) {
+      const nlohmann::json s = read_json_file(out / "robots" / std::to_string(id) / "stats.json");
+      if (!s.is_object() || s.value("peer_keyframes_applied", 0u) == 0u) return false;
+    }
+    return true;
+  };
   const bool complete = poll_until(
       [&] {
         progress = read_progress(out, robots);
-        return progress.complete(robots) || mission->wait(std::chrono::milliseconds(0)).has_value();
+        return (progress.complete(robots) && peers_heard()) ||
+               mission->wait(std::chrono::milliseconds(0)).has_value();
       },
       std::chrono::seconds(200), kPollPeriod);
   mission->send(SIGTERM);
@@ -116,6 +127,20 @@ TEST(MultiHost, TwoRobotsMothershipRelayAndEarthOnShapedLinksThroughTheDiscovery
             << seen.size() << " keyframes, relay offered " << relay["bytes_offered"] << " B, Earth received "
             << earth["bytes_received"] << " B" << std::endl;
   (void)summary;
+}
+
+TEST(MultiHost, TwoRobotsMothershipRelayAndEarthOnShapedLinksThroughTheDiscoveryServer) {
+  if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
+  run_chain("spl120", "10.77.120", "chain-mission.yaml");
+}
+
+// The same chain with DDS Security on (every process its own identity from the PKI the runner makes, robot
+// topics bound to the robots' partitions), through initial peers since Fast DDS 2.9.1 cannot secure a
+// discovery server; dds.initial_peers_range and dds.peers_by_role keep discovery and the ~5 kB handshakes
+// with the relay chain off the robots' 250 kbit/s links (without them nothing matched in 200 s).
+TEST(MultiHost, TheSameChainSecuredThroughInitialPeers) {
+  if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
+  run_chain("spl125", "10.77.125", "chain-secured-mission.yaml");
 }
 
 }  // namespace
