@@ -38,8 +38,8 @@ using Clock = std::chrono::steady_clock;
 /// count, p50, p99, max (nearest rank; zeros when empty).
 [[nodiscard]] nlohmann::json spread(const std::vector<double>& v) {
   return {{"count", v.size()},
-          {"p50", v.empty() ? 0.0 : percentile(v, 0.5)},
-          {"p99", v.empty() ? 0.0 : percentile(v, 0.99)},
+          {"p50", percentile(v, 0.5)},
+          {"p99", percentile(v, 0.99)},
           {"max", v.empty() ? 0.0 : *std::max_element(v.begin(), v.end())}};
 }
 
@@ -192,11 +192,7 @@ nlohmann::json ExplorerLoop::stats_json() const {
       {"plan_wall_ms", summary(plan_wall_ms_)},
       {"plan_cpu_ms", summary(plan_cpu_ms_)},
       // Each round against its 1 Hz slot (plan_lateness.hpp), team seconds.
-      {"plan_lateness_s",
-       {{"count", lateness_s_.size()},
-        {"p50", percentile(lateness_s_, 0.5)},
-        {"p99", percentile(lateness_s_, 0.99)},
-        {"max", lateness_s_.empty() ? 0.0 : *std::max_element(lateness_s_.begin(), lateness_s_.end())}}},
+      {"plan_lateness_s", spread(lateness_s_)},
       {"plan_slots_skipped", skipped_slots_},
       // Team-clock phase of the planning slots (planner `stagger`); null: slots from the robot's start.
       {"replan_phase_s", options_.planner.explorer.replan_phase

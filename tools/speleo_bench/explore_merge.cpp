@@ -66,15 +66,17 @@ struct Config {
   return p;
 }
 
-/// The trials' censored time to @p level (unreached: the duration).
+/// A trial's time to @p level; nothing when it never reached it.
 [[nodiscard]] std::optional<double> level_time(const json& trial, const char* level) {
   const json& t = trial.at("time_to_coverage_s").at(level);
   return t.is_number() ? std::optional<double>(t.get<double>()) : std::nullopt;
 }
 
-/// A CSV written by trial_csv() back into the curves the plots need (coverage, bytes per robot).
-[[nodiscard]] explore::TrialResult read_trial_csv(const std::filesystem::path& file) {
-  std::istringstream in(io::read_file(file));
+/// A CSV written by trial_csv() (@p text, read from @p file) back into the curves the plots need (coverage,
+/// bytes per robot).
+[[nodiscard]] explore::TrialResult parse_trial_csv(const std::string& text,
+                                                   const std::filesystem::path& file) {
+  std::istringstream in(text);
   std::string line;
   std::getline(in, line);
   std::vector<std::string> header;
@@ -247,8 +249,9 @@ int run_explore_merge(const ExploreMergeOptions& options) {
     for (std::size_t k = 0; k < c.trials.size(); ++k) {
       Trial& t = c.trials[k];
       const std::string name = trial_csv_name(c.method, c.rate, static_cast<int>(k + 1));
-      io::write_file_atomic(options.output / "trials" / name, io::read_file(t.csv));
-      curves.push_back(read_trial_csv(t.csv));
+      const std::string csv = io::read_file(t.csv);
+      io::write_file_atomic(options.output / "trials" / name, csv);
+      curves.push_back(parse_trial_csv(csv, t.csv));
       json record = t.record;
       record["csv"] = "trials/" + name;
       record["merged_from_csv"] = t.csv.string();
