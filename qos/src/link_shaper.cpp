@@ -20,10 +20,6 @@ using eprosima::fastdds::rtps::TransportDescriptorInterface;
 using eprosima::fastdds::rtps::TransportInterface;
 using eprosima::fastdds::rtps::TransportReceiverInterface;
 
-constexpr std::uint32_t kRtpsHeader = 20;
-constexpr std::uint8_t kHeartbeat = 0x07, kGap = 0x08, kInfoTs = 0x09, kPad = 0x01;
-constexpr std::uint8_t kHeartbeatFrag = 0x13, kData = 0x15, kDataFrag = 0x16;
-
 /// A LocatorsIterator over a contiguous array (the queued copy of a send's destinations).
 class ArrayLocatorsIterator : public LocatorsIterator {
  public:
@@ -73,32 +69,11 @@ TransportInterface* ShapingDescriptor::create_transport() const {
   return new ShapingTransport(*this);
 }
 
-[[nodiscard]] std::uint16_t u16(const std::uint8_t* p, bool little) {
-  return little ? static_cast<std::uint16_t>(p[0] | (p[1] << 8))
-                : static_cast<std::uint16_t>((p[0] << 8) | p[1]);
-}
-
 }  // namespace
 
 bool carries_writer(const std::uint8_t* data, std::uint32_t size, const std::array<std::uint8_t, 4>& writer) {
-  if (size < kRtpsHeader || data[0] != 'R' || data[1] != 'T' || data[2] != 'P' || data[3] != 'S')
-    return false;
-  const std::uint8_t* p = data + kRtpsHeader;
-  const std::uint8_t* end = data + size;
-  while (p + 4 <= end) {
-    const std::uint8_t id = p[0];
-    const bool little = (p[1] & 0x01) != 0;
-    std::uint32_t len = u16(p + 2, little);
-    const std::uint8_t* body = p + 4;
-    if (len == 0 && id != kPad && id != kInfoTs) len = static_cast<std::uint32_t>(end - body);
-    if (body + len > end) return false;
-    const std::uint8_t* writer_id = nullptr;
-    if ((id == kData || id == kDataFrag) && len >= 12) writer_id = body + 8;
-    if ((id == kHeartbeat || id == kGap || id == kHeartbeatFrag) && len >= 8) writer_id = body + 4;
-    if (writer_id != nullptr && std::equal(writer.begin(), writer.end(), writer_id)) return true;
-    p = body + len;
-  }
-  return false;
+  const WriterDatagram d = parse_writer_datagram(data, size, writer);
+  return !d.malformed && d.carries_writer;
 }
 
 LinkShaper::LinkShaper(const LinkPacerOptions& pacer) : pacer_(pacer) {
@@ -126,7 +101,6 @@ void LinkShaper::stop() {
     if (stop_) return;
     stop_ = true;
     stats_.dropped_at_stop += queue_.size();
-    for (const Datagram& d : queue_) backlog_ -= d.cost;
     queue_.clear();
   }
   cv_.notify_all();
@@ -134,11 +108,16 @@ void LinkShaper::stop() {
 
 bool LinkShaper::offer(eprosima::fastrtps::rtps::SenderResource* low, const std::uint8_t* data,
                        std::uint32_t size, LocatorsIterator* begin, LocatorsIterator* end) {
+  std::optional<std::array<std::uint8_t, 4>> writer;
   {
     const std::lock_guard lock(mutex_);
-    if (stop_ || !writer_ || !carries_writer(data, size, *writer_)) return false;
+    if (stop_) return false;
+    writer = writer_;
   }
-  Datagram d;
+  if (!writer) return false;
+  const WriterDatagram parsed = parse_writer_datagram(data, size, *writer);
+  if (parsed.malformed || !parsed.carries_writer) return false;
+  ShapedDatagram d;
   d.low = low;
   d.bytes.assign(data, data + size);
   for (LocatorsIterator& it = *begin; it != *end; ++it) d.destinations.push_back(*it);
@@ -147,10 +126,19 @@ bool LinkShaper::offer(eprosima::fastrtps::rtps::SenderResource* low, const std:
   {
     const std::lock_guard lock(mutex_);
     if (stop_) return false;  // stopped meanwhile: the caller sends it
-    backlog_ += d.cost;
-    stats_.offered_bytes += d.cost;
-    stats_.max_backlog_bytes = std::max(stats_.max_backlog_bytes, backlog_);
-    queue_.push_back(std::move(d));
+    const std::uint64_t cost = d.cost;
+    switch (queue_.push(std::move(d), parsed)) {
+      case QueuedAs::kAdded:
+        stats_.offered_bytes += cost;
+        break;
+      case QueuedAs::kDuplicate:
+        ++stats_.duplicates_dropped;
+        return true;
+      case QueuedAs::kHeartbeatReplaced:
+        ++stats_.heartbeats_replaced;
+        break;
+    }
+    stats_.max_backlog_bytes = std::max(stats_.max_backlog_bytes, queue_.cost() + in_flight_);
   }
   cv_.notify_all();
   return true;
@@ -161,8 +149,8 @@ void LinkShaper::run() {
   for (;;) {
     cv_.wait(lock, [this] { return stop_ || !queue_.empty(); });
     if (stop_) return;
-    Datagram d = std::move(queue_.front());
-    queue_.pop_front();
+    ShapedDatagram d = queue_.pop();
+    in_flight_ = d.cost;
     const auto at = pacer_.reserve(d.cost, std::chrono::steady_clock::now());
     if (cv_.wait_until(lock, at, [this] { return stop_; })) return;
     lock.unlock();
@@ -171,7 +159,7 @@ void LinkShaper::run() {
     const bool sent = d.low->send(d.bytes.data(), static_cast<std::uint32_t>(d.bytes.size()), &first, &last,
                                   std::chrono::steady_clock::now() + std::chrono::seconds(1));
     lock.lock();
-    backlog_ -= d.cost;
+    in_flight_ = 0;
     ++stats_.datagrams;
     stats_.ip_bytes += d.cost;
     if (!sent) ++stats_.send_failures;
@@ -181,20 +169,21 @@ void LinkShaper::run() {
 
 std::uint64_t LinkShaper::backlog_bytes() const {
   const std::lock_guard lock(mutex_);
-  return backlog_;
+  return queue_.cost() + in_flight_;
 }
 
 bool LinkShaper::wait_backlog_at_most(std::uint64_t bytes,
                                       std::chrono::steady_clock::time_point deadline) const {
   std::unique_lock lock(mutex_);
-  cv_.wait_until(lock, deadline, [&] { return stop_ || backlog_ <= bytes; });
-  return backlog_ <= bytes;
+  const auto done = [&] { return queue_.cost() + in_flight_ <= bytes; };
+  cv_.wait_until(lock, deadline, [&] { return stop_ || done(); });
+  return done();
 }
 
 bool LinkShaper::wait_caught_up(std::uint64_t offered, std::uint64_t backlog,
                                 std::chrono::steady_clock::time_point deadline) const {
   std::unique_lock lock(mutex_);
-  const auto done = [&] { return stats_.offered_bytes >= offered && backlog_ <= backlog; };
+  const auto done = [&] { return stats_.offered_bytes >= offered && queue_.cost() + in_flight_ <= backlog; };
   cv_.wait_until(lock, deadline, [&] { return stop_ || done(); });
   return done();
 }

@@ -107,7 +107,8 @@ int main(int argc, char** argv) {
   std::uint64_t epoch_ns = 0;
   std::uint32_t domain = 0, server_id = 0;
   std::vector<std::string> interfaces, peers;
-  int peers_range = 0;  // 0: the transport default
+  int peers_range = 0;   // 0: the transport default
+  double lease_s = 0.0;  // 0: the participant default
   std::string discovery_server;
   bool earth = false;
   auto* des = app.add_subcommand("des", "discrete-event run (fast clock)");
@@ -132,6 +133,8 @@ int main(int argc, char** argv) {
     c->add_option("--peer", peers, "initial peer for simple discovery (repeat; default 127.0.0.1)");
     c->add_option("--peers-range", peers_range, "participant ids announced to on each initial peer (1-120)")
         ->check(CLI::Range(1, 120));
+    c->add_option("--lease-s", lease_s, "participant discovery lease in seconds (1-3600; default 3)")
+        ->check(CLI::Range(1.0, 3600.0));
     c->add_option("--discovery-server", discovery_server, "ADDR:PORT: be a client of this discovery server");
     c->add_option("--discovery-server-id", server_id, "the server's id (fast-discovery-server -i)");
   }
@@ -148,6 +151,7 @@ int main(int argc, char** argv) {
     if (!interfaces.empty()) o.dds.transport.interface_whitelist = interfaces;
     if (!peers.empty()) o.dds.transport.initial_peers = peers;
     if (peers_range > 0) o.dds.transport.max_initial_peers_range = static_cast<std::uint32_t>(peers_range);
+    if (lease_s > 0.0) o.dds.lease_duration_s = lease_s;
     if (!discovery_server.empty())
       o.dds.discovery_server = speleo::qos::parse_discovery_server(discovery_server, server_id);
     const std::string identity = offer->parsed()                  ? "mothership"

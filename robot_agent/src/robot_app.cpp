@@ -607,6 +607,25 @@ void RobotApp::record_link_sample() {
   coverage_->add_link_sample(TeamClock{options_.input.explore.time_scale}.now(), sent, received);
 }
 
+namespace {
+
+/// The keyframe writer's link shaper (null without one): what it was offered and sent, its worst backlog.
+[[nodiscard]] nlohmann::json shaper_json(const qos::LinkShaper* shaper) {
+  if (shaper == nullptr) return nullptr;
+  const qos::LinkShaperStats s = shaper->stats();
+  return {{"offered_bytes", s.offered_bytes},
+          {"datagrams", s.datagrams},
+          {"ip_bytes", s.ip_bytes},
+          {"max_backlog_bytes", s.max_backlog_bytes},
+          {"backlog_bytes", shaper->backlog_bytes()},
+          {"send_failures", s.send_failures},
+          {"dropped_at_stop", s.dropped_at_stop},
+          {"duplicates_dropped", s.duplicates_dropped},
+          {"heartbeats_replaced", s.heartbeats_replaced}};
+}
+
+}  // namespace
+
 std::string RobotApp::stats_json() const {
   using nlohmann::json;
   const KeyframePublisherStats ks = keyframes_out_->stats();
@@ -743,6 +762,7 @@ std::string RobotApp::stats_json() const {
         {"paced", options_.dds.link_budget && options_.dds.link_budget->pacing.has_value()},
         {"shaped", keyframes_out_ && keyframes_out_->stats().shaped},
         {"map_wire_bytes", keyframes_out_ ? keyframes_out_->stats().paced_wire_bytes : 0},
+        {"shaper", shaper_json(participant_ ? participant_->shaper() : nullptr)},
         {"stall_timeout_s", stall_watch_ ? options_.stall_timeout_s : 0.0}}},
   };
   j["method"] = std::string(baselines::to_string(options_.baseline.method));

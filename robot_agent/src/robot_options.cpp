@@ -112,6 +112,7 @@ void read_dds(const Fields& f, RobotOptions& o) {
   if (net.interfaces) o.dds.transport.interface_whitelist = *net.interfaces;
   if (net.initial_peers) o.dds.transport.initial_peers = *net.initial_peers;
   if (net.initial_peers_range) o.dds.transport.max_initial_peers_range = *net.initial_peers_range;
+  if (net.lease_duration_s) o.dds.lease_duration_s = *net.lease_duration_s;
   if (net.discovery_server)
     o.dds.discovery_server = qos::parse_discovery_server(*net.discovery_server, net.discovery_server_id);
   o.dds.domain_id = static_cast<std::uint32_t>(f.integer("domain_id", o.dds.domain_id, 0, 232));

@@ -184,14 +184,25 @@ TEST(LinkFault, DISABLED_SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
 // 36 keyframes again, yet the mothership and robot 2 stopped at 10 of 36 and four reader recreations each
 // did not help (a stall of the shaped writer under load? LinkShaper with a renewed writer?). Run it with
 //   build/tests/multihost/test_multihost_fault --gtest_also_run_disabled_tests --gtest_filter='*Peer*'
-TEST(LinkFault, DISABLED_SixtySecondOutageWithAPeerRobotReachesTheMothershipAndThePeer) {
-  if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
+/// What a 60 s outage of robot 1's link with robot 2 beside it ended with (stats.json of both robots and the
+/// mothership's summary), once robot 2 holds every keyframe of robot 1 and the mothership every keyframe.
+struct PeerOutage {
+  Outage outage;
+  nlohmann::json robot1, robot2, summary;
+  std::vector<std::string> dropped;  ///< log lines of a participant dropped (its lease ran out), any process
+};
+
+/// Runs @p mission_file (two robots and the mothership in namespaces @p prefix on @p subnet), takes robot 1's
+/// link down for 60 s, and checks that both the mothership and robot 2 end with every keyframe, once.
+PeerOutage outage_with_a_peer(const std::string& prefix, const std::string& subnet,
+                              const std::string& mission_file) {
   ScratchDir dir;
-  const NetnsLab lab("spl123", "10.77.123", {"robot1:11:250kbit", "robot2:12:250kbit", "mothership:20"});
+  const NetnsLab lab(prefix, subnet, {"robot1:11:250kbit", "robot2:12:250kbit", "mothership:20"});
   const std::filesystem::path out = dir / "mission";
-  auto mission = start_mission(multihost_mission("outage-peer-mission.yaml"), out);
-  const Outage o = outage_of_robot1(lab, *mission, out, kOutageRobots);
-  if (HasFailure()) return;
+  auto mission = start_mission(multihost_mission(mission_file), out);
+  PeerOutage r;
+  r.outage = outage_of_robot1(lab, *mission, out, kOutageRobots);
+  if (::testing::Test::HasFailure()) return r;
   // Robot 2 ends with every keyframe robot 1 published, each applied once (duplicates dropped).
   const auto robot2_has_all = [&] {
     const nlohmann::json r1 = read_json_file(out / "robots" / "1" / "stats.json");
@@ -201,30 +212,59 @@ TEST(LinkFault, DISABLED_SixtySecondOutageWithAPeerRobotReachesTheMothershipAndT
   };
   finish(*mission, out, std::chrono::seconds(120), kOutageRobots, robot2_has_all);
   expect_every_keyframe_once(out, kOutageRobots);
-  const nlohmann::json r1 = read_json_file(out / "robots" / "1" / "stats.json");
-  const nlohmann::json r2 = read_json_file(out / "robots" / "2" / "stats.json");
-  const nlohmann::json p1 = r2["peers"]["1"];
-  const auto published1 = r1["keyframes_published"].get<std::uint64_t>();
+  r.robot1 = read_json_file(out / "robots" / "1" / "stats.json");
+  r.robot2 = read_json_file(out / "robots" / "2" / "stats.json");
+  r.summary = read_json_file(out / "mothership" / "summary.json");
+  const nlohmann::json p1 = r.robot2["peers"]["1"];
+  const auto published1 = r.robot1["keyframes_published"].get<std::uint64_t>();
   EXPECT_EQ(p1["applied"].get<std::uint64_t>(), published1) << p1.dump();
   EXPECT_EQ(p1["distinct"].get<std::uint64_t>(), published1) << p1.dump();
   EXPECT_EQ(p1["sequence_gaps"].get<std::uint64_t>(), 0u) << p1.dump();
-  const nlohmann::json summary = read_json_file(out / "mothership" / "summary.json");
-  std::cout << "outage: at its start " << o.at_start.describe() << "at its end " << o.at_end.describe()
-            << "; robot 1: keyframe_writer_renewals " << r1["keyframe_writer_renewals"]
-            << "; mothership service " << summary["service"].dump() << ", dds " << summary["dds"].dump()
-            << "; robot 2: peer 1 " << p1.dump() << ", keyframe_reader_recreations "
-            << r2["keyframe_reader_recreations"] << std::endl;
+  std::cout << "outage: at its start " << r.outage.at_start.describe() << "at its end "
+            << r.outage.at_end.describe() << "; robot 1: keyframe_writer_renewals "
+            << r.robot1["keyframe_writer_renewals"] << ", discovery_server_losses "
+            << r.robot1["discovery_server_losses"] << "; mothership service " << r.summary["service"].dump()
+            << ", dds " << r.summary["dds"].dump() << "; robot 2: peer 1 " << p1.dump()
+            << ", keyframe_reader_recreations " << r.robot2["keyframe_reader_recreations"] << std::endl;
   // Which watch acted, and on what (the processes' log lines); every line when the test failed.
-  const bool failed = HasFailure();
+  const bool failed = ::testing::Test::HasFailure();
   if (failed) std::cout << "mission: " << mission->output() << std::endl;
   for (const auto& e : std::filesystem::recursive_directory_iterator(out)) {
     if (e.path().extension() != ".log") continue;
     std::istringstream lines(read_file(e.path()));
-    for (std::string line; std::getline(lines, line);)
-      if (failed || line.find("recreating the keyframe reader") != std::string::npos)
+    for (std::string line; std::getline(lines, line);) {
+      if (line.find(": participant ") != std::string::npos && line.find(") dropped") != std::string::npos)
+        r.dropped.push_back(e.path().parent_path().filename().string() + ": " + line);
+      if (failed || line.find("recreating the keyframe reader") != std::string::npos ||
+          line.find("participant") != std::string::npos)
         std::cout << "outage: " << e.path().parent_path().filename().string() << "/"
                   << e.path().filename().string() << ": " << line << std::endl;
+    }
   }
+  return r;
+}
+
+TEST(LinkFault, DISABLED_SixtySecondOutageWithAPeerRobotReachesTheMothershipAndThePeer) {
+  if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
+  (void)outage_with_a_peer("spl123", "10.77.123", "outage-peer-mission.yaml");
+}
+
+// The same outage within the lease (outage-lease-mission.yaml, domain 128: dds.lease_duration_s 90, the
+// discovery server's lease too): nobody drops anybody, so no discovery happens again and neither defence
+// above is needed: robot 1's keyframe writer keeps what the dead link cannot carry (KEEP_ALL, unacknowledged)
+// and repairs it when the link is back, to the mothership and to robot 2.
+TEST(LinkFault, SixtySecondOutageWithinTheLeaseHoldsTheQueueAndDrainsToTheMothershipAndThePeer) {
+  if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
+  const PeerOutage r = outage_with_a_peer("spl128", "10.77.128", "outage-lease-mission.yaml");
+  if (HasFailure()) return;
+  // The queue held: no participant was lost, so no writer was renewed and no reader recreated.
+  EXPECT_TRUE(r.dropped.empty()) << r.dropped.size() << " participants dropped, first: " << r.dropped.front();
+  EXPECT_EQ(r.robot1["discovery_server_losses"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(r.robot1["keyframe_writer_renewals"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(r.robot1["keyframes_rewritten"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(r.robot2["keyframe_reader_recreations"].get<std::uint64_t>(), 0u);
+  EXPECT_EQ(r.summary["service"]["keyframe_reader_recreations"].get<std::uint64_t>(), 0u)
+      << r.summary["service"].dump();
 }
 
 }  // namespace

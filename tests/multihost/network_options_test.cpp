@@ -5,9 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <sstream>
 
 #include "speleo/io/read_error.hpp"
+#include "speleo/mission/host_configs.hpp"
 #include "speleo/mission/mission_options.hpp"
 #include "speleo/qos/participant_options.hpp"
 #include "speleo/robot_agent/robot_options.hpp"
@@ -156,6 +158,43 @@ TEST(MissionHosts, PeersByRoleGiveEachProcessOnlyThePeersItExchangesWith) {
   EXPECT_NE(mission_error("dds: {domain_id: 1, peers_by_role: true}\n").find("dds.peers_by_role"),
             std::string::npos);
   EXPECT_NE(mission_error("dds: {domain_id: 1, initial_peers_range: 0}\n").find("dds.initial_peers_range"),
+            std::string::npos);
+}
+
+// dds.lease_duration_s reaches every process (robot and mothership configs, the relay's and Earth station's
+// args) and the discovery server's own XML; without it everybody keeps 3 s; out of range is refused by name.
+TEST(MissionLease, EveryProcessAndTheDiscoveryServerGetTheMissionsLease) {
+  ScratchDir dir;
+  const std::string robots =
+      "robots:\n  - {id: 1, start_transform: [0, 0, 0, 0, 0, 0],\n"
+      "     input: {kind: flight, world: procedural, waypoints: [[0, 0, 0]]}}\n";
+  write_file(
+      dir / "m.yaml",
+      "mission: m\ndds: {domain_id: 3, lease_duration_s: 90.5, discovery: {server: '10.77.0.1:11811'}}\n"
+      "hosts: {robot1: {address: 10.77.0.11}, relay: {address: 10.77.0.30}}\n" +
+          robots);
+  const mission::MissionOptions m = mission::load_mission(dir / "m.yaml");
+  write_file(dir / "robot.yaml", mission::robot_config_yaml(m, 0));
+  EXPECT_EQ(robot_agent::load_robot_options(dir / "robot.yaml").dds.lease_duration_s, 90.5);
+  const std::string mothership = mission::mothership_config_yaml(m, dir.path());
+  EXPECT_NE(mothership.find("lease_duration_s: 90.5"), std::string::npos) << mothership;
+  const std::vector<std::string> relay = mission::relay_network_args(m, "relay");
+  const auto at = std::find(relay.begin(), relay.end(), "--lease-s");
+  ASSERT_NE(at, relay.end());
+  EXPECT_EQ(*std::next(at), "90.5");
+  const std::string xml = mission::discovery_server_xml(m);
+  EXPECT_NE(xml.find("<leaseDuration><sec>90</sec><nanosec>500000000</nanosec></leaseDuration>"),
+            std::string::npos)
+      << xml;
+
+  write_file(dir / "plain.yaml",
+             "mission: m\ndds: {domain_id: 3, discovery: {server: '10.77.0.1:11811'}}\n" + robots);
+  const mission::MissionOptions plain = mission::load_mission(dir / "plain.yaml");
+  write_file(dir / "robot.yaml", mission::robot_config_yaml(plain, 0));
+  EXPECT_EQ(robot_agent::load_robot_options(dir / "robot.yaml").dds.lease_duration_s,
+            qos::ParticipantOptions{}.lease_duration_s);
+  EXPECT_NE(mission::discovery_server_xml(plain).find("<sec>3</sec><nanosec>0</nanosec>"), std::string::npos);
+  EXPECT_NE(mission_error("dds: {domain_id: 1, lease_duration_s: 0.2}\n").find("dds.lease_duration_s"),
             std::string::npos);
 }
 

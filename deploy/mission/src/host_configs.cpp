@@ -3,6 +3,7 @@
 
 #include "speleo/mission/host_configs.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -56,6 +57,10 @@ std::string discovery_server_xml(const MissionOptions& m) {
   const std::size_t colon = server.rfind(':');
   char id[3];
   std::snprintf(id, sizeof id, "%02x", m.network.discovery_server_id);
+  // The server's own lease, the mission's: its clients drop it only after as long a silence as it drops them.
+  const double lease = m.network.lease_duration_s.value_or(3.0);
+  const auto lease_s = static_cast<long long>(lease);
+  const auto lease_ns = static_cast<long long>(std::llround((lease - static_cast<double>(lease_s)) * 1e9));
   std::ostringstream x;
   x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
     << "<!-- Written by speleo-mission configs from " << m.file.string()
@@ -66,7 +71,8 @@ std::string discovery_server_xml(const MissionOptions& m) {
     << "        <name>speleo-discovery-server</name>\n"
     << "        <prefix>44.53." << id << ".5f.45.50.52.4f.53.49.4d.41</prefix>\n        <builtin>\n"
     << "          <discovery_config>\n            <discoveryProtocol>SERVER</discoveryProtocol>\n"
-    << "            <leaseDuration><sec>3</sec></leaseDuration>\n"
+    << "            <leaseDuration><sec>" << lease_s << "</sec><nanosec>" << lease_ns
+    << "</nanosec></leaseDuration>\n"
     << "            <leaseAnnouncement><nanosec>500000000</nanosec></leaseAnnouncement>\n"
     << "          </discovery_config>\n          <metatrafficUnicastLocatorList>\n            <locator>\n"
     << "              <udpv4>\n                <address>" << server.substr(0, colon) << "</address>\n"

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <set>
+#include <sstream>
 
 #include "speleo/io/security_fields.hpp"
 #include "speleo/io/yaml_fields.hpp"
@@ -532,6 +533,11 @@ std::vector<std::string> relay_network_args(const MissionOptions& m, const std::
   }
   if (net.initial_peers_range)
     args.insert(args.end(), {"--peers-range", std::to_string(*net.initial_peers_range)});
+  if (net.lease_duration_s) {
+    std::ostringstream lease;
+    lease << *net.lease_duration_s;
+    args.insert(args.end(), {"--lease-s", lease.str()});
+  }
   if (net.discovery_server) {
     args.insert(args.end(), {"--discovery-server", *net.discovery_server, "--discovery-server-id",
                              std::to_string(net.discovery_server_id)});

@@ -18,6 +18,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "speleo/mission/host_configs.hpp"
+
 namespace speleo::mission {
 namespace {
 
@@ -101,8 +103,11 @@ struct Child {
 }
 
 /// fast-discovery-server (Fast DDS's discovery server, run directly: killing the `fastdds discovery` wrapper
-/// leaves its child running) on dds.discovery.server, in the `discovery` host's namespace.
-[[nodiscard]] std::vector<std::string> discovery_server_argv(const MissionOptions& m) {
+/// leaves its child running) on dds.discovery.server, in the `discovery` host's namespace, with @p xml (what
+/// `speleo-mission configs` writes for the discovery host: the mission's lease; the CLI's address, port and
+/// id take precedence over the file's).
+[[nodiscard]] std::vector<std::string> discovery_server_argv(const MissionOptions& m,
+                                                             const std::filesystem::path& xml) {
   const std::string& server = *m.network.discovery_server;
   const std::size_t colon = server.rfind(':');
   std::string exe = "/usr/bin/fast-discovery-server";
@@ -110,7 +115,7 @@ struct Child {
     throw std::runtime_error("hosts.discovery: " + exe + " not found (Debian package fastdds-tools)");
   return in_host(m, "discovery",
                  {exe, "-i", std::to_string(m.network.discovery_server_id), "-l", server.substr(0, colon),
-                  "-p", server.substr(colon + 1)});
+                  "-p", server.substr(colon + 1), "-x", xml.string()});
 }
 
 /// Makes the mission's PKI in @p folder with @p script (every identity the mission needs); waits for it.
@@ -226,7 +231,9 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
   // The discovery server of a multi-host mission: started first, stopped last.
   Child discovery;
   if (mission.hosts.count("discovery")) {
-    discovery = start(discovery_server_argv(mission), run.output_dir / "discovery.log", SIGINT);
+    const std::filesystem::path xml = std::filesystem::absolute(run.output_dir / "discovery_server.xml");
+    write_text(xml, discovery_server_xml(mission));
+    discovery = start(discovery_server_argv(mission, xml), run.output_dir / "discovery.log", SIGINT);
     out << "  discovery server started (pid " << discovery.pid << ") on " << *mission.network.discovery_server
         << std::endl;
   }

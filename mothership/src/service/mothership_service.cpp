@@ -46,6 +46,7 @@ namespace {
   if (net.interfaces) p.transport.interface_whitelist = *net.interfaces;
   if (net.initial_peers) p.transport.initial_peers = *net.initial_peers;
   if (net.initial_peers_range) p.transport.max_initial_peers_range = *net.initial_peers_range;
+  if (net.lease_duration_s) p.lease_duration_s = *net.lease_duration_s;
   if (net.discovery_server)
     p.discovery_server = qos::parse_discovery_server(*net.discovery_server, net.discovery_server_id);
   p.security = {o.dds.security.enabled, o.dds.security.folder, o.dds.security.identity};

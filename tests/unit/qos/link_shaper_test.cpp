@@ -1,8 +1,6 @@
 /// @file link_shaper_test.cpp
-/// @brief qos::carries_writer on RTPS datagrams built byte by byte from the RTPS 2.3 layouts (header 20 B;
-/// submessage id, flags with the endianness bit, octetsToNextHeader; DATA / DATA_FRAG carry the writer id
-/// after extraFlags, octetsToInlineQos and the reader id; HEARTBEAT / GAP after the reader id): the shaper
-/// must take every DATA, DATA_FRAG, HEARTBEAT and GAP of its writer and nothing else.
+/// @brief qos::carries_writer on RTPS datagrams built byte by byte (rtps_bytes.hpp): the shaper must take
+/// every DATA, DATA_FRAG, HEARTBEAT and GAP of its writer and nothing else.
 
 #include <gtest/gtest.h>
 
@@ -10,77 +8,13 @@
 #include <cstdint>
 #include <vector>
 
+#include "rtps_bytes.hpp"
 #include "speleo/qos/link_shaper.hpp"
 
 namespace speleo::qos {
 namespace {
 
-using Bytes = std::vector<std::uint8_t>;
-using EntityId = std::array<std::uint8_t, 4>;
-
-const EntityId kWriter = {0x00, 0x00, 0x01, 0x02};  // a user writer with key
-const EntityId kOther = {0x00, 0x00, 0x02, 0x02};
-const EntityId kReader = {0x00, 0x00, 0x01, 0x07};
-
-constexpr std::uint8_t kAckNack = 0x06, kHeartbeat = 0x07, kGap = 0x08, kInfoTs = 0x09;
-constexpr std::uint8_t kData = 0x15, kDataFrag = 0x16;
-
-[[nodiscard]] Bytes header() {
-  Bytes b = {'R', 'T', 'P', 'S', 2, 3, 0x01, 0x0f};
-  for (int i = 0; i < 12; ++i) b.push_back(static_cast<std::uint8_t>(0xa0 + i));  // GUID prefix
-  return b;
-}
-
-void put(Bytes& b, const EntityId& e) {
-  for (const std::uint8_t x : e) b.push_back(x);  // (insert() draws a false GCC 12 -Warray-bounds)
-}
-void zeros(Bytes& b, std::size_t n) {
-  b.insert(b.end(), n, 0);
-}
-
-/// A submessage: id, flags (bit 0 = little endian), length in that endianness, then @p body.
-void submessage(Bytes& b, std::uint8_t id, const Bytes& body, bool little = true,
-                std::optional<std::uint16_t> length = std::nullopt) {
-  const std::uint16_t n = length.value_or(static_cast<std::uint16_t>(body.size()));
-  b.push_back(id);
-  b.push_back(little ? 0x01 : 0x00);
-  if (little) {
-    b.push_back(static_cast<std::uint8_t>(n & 0xff));
-    b.push_back(static_cast<std::uint8_t>(n >> 8));
-  } else {
-    b.push_back(static_cast<std::uint8_t>(n >> 8));
-    b.push_back(static_cast<std::uint8_t>(n & 0xff));
-  }
-  b.insert(b.end(), body.begin(), body.end());
-}
-
-/// DATA body: extraFlags, octetsToInlineQos = 16, reader id, writer id, sequence number, @p payload bytes.
-[[nodiscard]] Bytes data_body(const EntityId& writer, std::size_t payload) {
-  Bytes b = {0, 0, 16, 0};
-  put(b, kReader);
-  put(b, writer);
-  zeros(b, 8 + payload);
-  return b;
-}
-
-/// DATA_FRAG body: ... sequence number, fragmentStartingNum, fragmentsInSubmessage, fragmentSize,
-/// sampleSize, then the fragment.
-[[nodiscard]] Bytes data_frag_body(const EntityId& writer, std::size_t fragment) {
-  Bytes b = {0, 0, 28, 0};
-  put(b, kReader);
-  put(b, writer);
-  zeros(b, 8 + 4 + 2 + 2 + 4 + fragment);
-  return b;
-}
-
-/// HEARTBEAT / GAP / ACKNACK bodies start with the reader id, then the writer id.
-[[nodiscard]] Bytes endpoint_body(const EntityId& writer, std::size_t rest) {
-  Bytes b;
-  put(b, kReader);
-  put(b, writer);
-  zeros(b, rest);
-  return b;
-}
+using namespace test;  // NOLINT: the byte builders
 
 [[nodiscard]] bool carries(const Bytes& b, const EntityId& w = kWriter) {
   return carries_writer(b.data(), static_cast<std::uint32_t>(b.size()), w);

@@ -10,6 +10,7 @@
 ///   interfaces: [10.77.0.11]          # IPv4 addresses this process may use; [] = every interface
 ///   initial_peers: [127.0.0.1]        # simple discovery only
 ///   initial_peers_range: 4            # participant ids announced to on each initial peer (default 32)
+///   lease_duration_s: 90              # participant lease (default 3): above the longest link outage
 ///   discovery: {server: "10.77.0.1:11811", server_id: 0}   # every participant a client of this server
 /// ```
 
@@ -33,13 +34,17 @@ struct DdsNetworkFields {
   /// 1..120): one datagram each per announcement, so on a slow link as few as the peers' hosts run
   /// participants (a secured DATA(p) is ~820 B: to 32 ids on 4 peers it filled a 250 kbit/s link).
   std::optional<std::uint32_t> initial_peers_range;
+  /// The participant's discovery lease (s, 0.5..3600): peers and the discovery server drop a participant
+  /// they have not heard from for this long. A link outage shorter than it costs no discovery at all (the
+  /// reliable writers' queues simply hold and drain); a longer one makes everybody re-discover everybody.
+  std::optional<double> lease_duration_s;
   std::optional<std::string> discovery_server;  ///< "ADDR:PORT" (validated: IPv4 address, port 1..65535)
   std::uint32_t discovery_server_id = 0;
 };
 
 /// The keys read_dds_network() reads (for Fields::only).
 [[nodiscard]] inline std::set<std::string> dds_network_keys() {
-  return {"interfaces", "initial_peers", "initial_peers_range", "discovery"};
+  return {"interfaces", "initial_peers", "initial_peers_range", "lease_duration_s", "discovery"};
 }
 
 [[nodiscard]] inline bool is_ipv4_address(const std::string& text) {
@@ -77,6 +82,7 @@ struct DdsNetworkFields {
   if (dds.has("initial_peers")) out.initial_peers = addresses("initial_peers");
   if (dds.has("initial_peers_range"))
     out.initial_peers_range = static_cast<std::uint32_t>(dds.integer("initial_peers_range", 32, 1, 120));
+  if (dds.has("lease_duration_s")) out.lease_duration_s = dds.number("lease_duration_s", 3.0, 1.0, 3600.0);
   if (dds.has("discovery") && !dds.raw("discovery").IsNull()) {
     const Fields d = dds.child("discovery");
     d.only({"server", "server_id"});
@@ -100,6 +106,7 @@ inline void write_dds_network(const DdsNetworkFields& net, YAML::Node dds) {
   if (net.interfaces) dds["interfaces"] = list(*net.interfaces);
   if (net.initial_peers) dds["initial_peers"] = list(*net.initial_peers);
   if (net.initial_peers_range) dds["initial_peers_range"] = *net.initial_peers_range;
+  if (net.lease_duration_s) dds["lease_duration_s"] = *net.lease_duration_s;
   if (net.discovery_server) {
     dds["discovery"]["server"] = *net.discovery_server;
     dds["discovery"]["server_id"] = net.discovery_server_id;

@@ -3,7 +3,8 @@
 /// @brief Shaping one writer's datagrams to a link budget inside the UDP transport (issue 4): a Fast DDS
 /// ChainingTransport hands every datagram of that writer (DATA, DATA_FRAG, HEARTBEAT, GAP) to a queue, and
 /// a shaper thread sends them, oldest first, each when its IP bytes (datagram + 28 B UDP/IPv4, once per
-/// destination) fit a LinkPacer's window bound and its slot on the pacer's fixed-rate grid.
+/// destination) fit a LinkPacer's window bound and its slot on the pacer's fixed-rate grid. The queue keeps
+/// one copy of each waiting fragment and one waiting heartbeat per reader (shaper_queue.hpp: why).
 ///
 /// Why below the writer, not only in front of it. A pacer in front of the writer releases whole samples:
 /// with 4.4 KB keyframes (14 % of a 0.25 Mbit/s second) a 1 s window holds 6 or 7 of them depending on
@@ -15,8 +16,8 @@
 /// Threads. send() never blocks a Fast DDS thread (the flow controller's thread holds the writer's mutex
 /// while it sends; sleeping there would stall the participant's receive thread on the writer's ACKNACKs):
 /// it copies the datagram and returns. The queue is bounded by the publisher's back-pressure
-/// (wait_backlog_at_most), not here. Datagrams of other writers, and every datagram once stop() was
-/// called, go straight to the socket.
+/// (wait_backlog_at_most) and by keeping no fragment twice, not here. Datagrams of other writers, and every
+/// datagram once stop() was called, go straight to the socket.
 
 #include <array>
 #include <chrono>
@@ -33,6 +34,7 @@
 #include <fastdds/rtps/transport/TransportDescriptorInterface.h>
 
 #include "speleo/qos/link_pacer.hpp"
+#include "speleo/qos/shaper_queue.hpp"
 
 namespace eprosima::fastrtps::rtps {
 class SenderResource;
@@ -55,6 +57,9 @@ struct LinkShaperStats {
   std::uint64_t max_backlog_bytes = 0;  ///< most IP bytes ever waiting
   std::uint64_t send_failures = 0;      ///< the socket refused a shaped datagram
   std::uint64_t dropped_at_stop = 0;    ///< datagrams still queued when stop() was called
+  std::uint64_t duplicates_dropped =
+      0;  ///< datagrams whose every fragment was already waiting (shaper_queue.hpp)
+  std::uint64_t heartbeats_replaced = 0;  ///< heartbeats that replaced the same reader's waiting one
 };
 
 /// @brief See the file comment. Thread-safe.
@@ -97,20 +102,14 @@ class LinkShaper {
                            eprosima::fastdds::rtps::LocatorsIterator* end);
 
  private:
-  struct Datagram {
-    eprosima::fastrtps::rtps::SenderResource* low = nullptr;
-    std::vector<std::uint8_t> bytes;
-    std::vector<eprosima::fastdds::rtps::Locator> destinations;
-    std::uint64_t cost = 0;  // IP bytes x destinations
-  };
   void run();
 
   LinkPacer pacer_;
   mutable std::mutex mutex_;
   mutable std::condition_variable cv_;
   std::optional<std::array<std::uint8_t, 4>> writer_;
-  std::deque<Datagram> queue_;
-  std::uint64_t backlog_ = 0;  // cost of queue_ plus the one being sent
+  ShaperQueue queue_;
+  std::uint64_t in_flight_ = 0;  // cost of the datagram being sent
   bool stop_ = false;
   LinkShaperStats stats_;
   std::thread thread_;  // last: started after everything it uses

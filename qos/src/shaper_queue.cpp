@@ -1,0 +1,98 @@
+/// @file shaper_queue.cpp
+/// @brief ShaperQueue: lanes per destinations taken in turn, one copy of each waiting fragment, one waiting
+/// heartbeat per reader.
+
+#include "speleo/qos/shaper_queue.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+namespace speleo::qos {
+
+ShaperQueue::LocatorKey ShaperQueue::key_of(const eprosima::fastdds::rtps::Locator& l) {
+  LocatorKey k{};
+  std::memcpy(k.data(), &l.kind, 4);
+  std::memcpy(k.data() + 4, &l.port, 4);
+  std::memcpy(k.data() + 8, l.address, 16);
+  return k;
+}
+
+bool ShaperQueue::all_waiting(const ShapedDatagram& d) const {
+  for (const auto& locator : d.destinations) {
+    const LocatorKey at = key_of(locator);
+    for (const SampleRef& s : d.samples) {
+      if (!waiting_.count({at, s})) return false;
+    }
+  }
+  return true;
+}
+
+ShaperQueue::LaneKey ShaperQueue::lane_of(const ShapedDatagram& d) {
+  LaneKey lane;
+  lane.reserve(d.destinations.size());
+  for (const auto& l : d.destinations) lane.push_back(key_of(l));
+  return lane;
+}
+
+QueuedAs ShaperQueue::push(ShapedDatagram d, const WriterDatagram& parsed) {
+  d.samples = parsed.samples;
+  d.heartbeat_only.reset();
+  const bool plain = !parsed.malformed && !parsed.other;
+  // Only a datagram of nothing but fragments (and heartbeats) is a duplicate: a GAP, or any submessage this
+  // queue does not understand, always goes.
+  if (plain && !d.samples.empty() && all_waiting(d)) return QueuedAs::kDuplicate;
+  LaneKey key = lane_of(d);
+  std::deque<ShapedDatagram>& lane = lanes_[key];
+  if (plain && d.samples.empty() && parsed.heartbeats.size() == 1) {
+    d.heartbeat_only = parsed.heartbeats.front();
+    // From the back: a waiting heartbeat of this reader is usually among the lane's last datagrams.
+    for (auto it = lane.rbegin(); it != lane.rend(); ++it) {
+      if (it->heartbeat_only != d.heartbeat_only) continue;
+      cost_ = cost_ - it->cost + d.cost;
+      it->bytes = std::move(d.bytes);
+      it->cost = d.cost;
+      return QueuedAs::kHeartbeatReplaced;
+    }
+  }
+  for (const LocatorKey& at : key) {
+    for (const SampleRef& s : d.samples) ++waiting_[{at, s}];
+  }
+  if (lane.empty()) turn_.push_back(std::move(key));
+  cost_ += d.cost;
+  ++size_;
+  lane.push_back(std::move(d));
+  return QueuedAs::kAdded;
+}
+
+ShapedDatagram ShaperQueue::pop() {
+  LaneKey key = std::move(turn_.front());
+  turn_.pop_front();
+  const auto lane = lanes_.find(key);
+  ShapedDatagram d = std::move(lane->second.front());
+  lane->second.pop_front();
+  if (lane->second.empty()) {
+    lanes_.erase(lane);
+  } else {
+    turn_.push_back(std::move(key));
+  }
+  --size_;
+  cost_ -= d.cost;
+  for (const auto& locator : d.destinations) {
+    const LocatorKey at = key_of(locator);
+    for (const SampleRef& s : d.samples) {
+      const auto it = waiting_.find({at, s});
+      if (it != waiting_.end() && --it->second == 0) waiting_.erase(it);
+    }
+  }
+  return d;
+}
+
+void ShaperQueue::clear() {
+  lanes_.clear();
+  turn_.clear();
+  waiting_.clear();
+  size_ = 0;
+  cost_ = 0;
+}
+
+}  // namespace speleo::qos
