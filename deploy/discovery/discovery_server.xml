@@ -14,8 +14,10 @@
         <builtin>
           <discovery_config>
             <discoveryProtocol>SERVER</discoveryProtocol>
-            <!-- A client that stops announcing itself for 3 s is dropped (the Speleo participants' lease). -->
-            <leaseDuration><sec>3</sec></leaseDuration>
+            <!-- The server's own lease: its clients drop it after 20 s without a word from it (Fast DDS's
+                 default). How long the server keeps a client is that client's lease (dds.lease_duration_s,
+                 3 s unless the mission says; above the longest link outage a mission expects). -->
+            <leaseDuration><sec>20</sec></leaseDuration>
             <leaseAnnouncement><nanosec>500000000</nanosec></leaseAnnouncement>
           </discovery_config>
           <metatrafficUnicastLocatorList>

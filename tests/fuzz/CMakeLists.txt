@@ -49,9 +49,11 @@ speleo_fuzz_target(procedural_spec LIBS speleo::sim)
 speleo_fuzz_target(sdf_world LIBS speleo::sim)
 speleo_fuzz_target(mission_options LIBS speleo::mission)
 speleo_fuzz_target(journal LIBS speleo::mothership_core)
+speleo_fuzz_target(outbox LIBS speleo::robot_agent)
 
 # The binary seeds' generator (see make_corpus.cpp); not a test.
 if(NOT SPELEO_FUZZ)
   add_executable(fuzz_make_corpus "${CMAKE_CURRENT_SOURCE_DIR}/make_corpus.cpp")
-  target_link_libraries(fuzz_make_corpus PRIVATE speleo::gmm speleo::io speleo::mothership_core speleo_warnings)
+  target_link_libraries(fuzz_make_corpus PRIVATE speleo::gmm speleo::io speleo::mothership_core
+                                                 speleo::robot_agent speleo_warnings)
 endif()

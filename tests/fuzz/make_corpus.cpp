@@ -1,8 +1,8 @@
 /// @file make_corpus.cpp
 /// @brief fuzz_make_corpus OUTPUT_DIR: writes the binary seed inputs of the fuzz targets (compact and paper
-/// codec bytes, a depth PNG, a MAP.json, a journal) from small mixtures made here, one folder per target.
-/// The text seeds (PCD, PLY, SDF, mission YAML, procedural specs) are written by hand in corpus/.
-/// Run once when the encoders change; its output is what corpus/ holds.
+/// codec bytes, a depth PNG, a MAP.json, a journal, a robot's outbox) from small mixtures made here, one
+/// folder per target. The text seeds (PCD, PLY, SDF, mission YAML, procedural specs) are written by hand in
+/// corpus/. Run once when the encoders change; its output is what corpus/ holds.
 
 #include <cmath>
 #include <cstdio>
@@ -13,9 +13,11 @@
 
 #include "speleo/gmm/compact_codec.hpp"
 #include "speleo/gmm/wire_size.hpp"
+#include "speleo/idl/keyframe_message.hpp"
 #include "speleo/io/gmm_json.hpp"
 #include "speleo/io/png_depth.hpp"
 #include "speleo/mothership/journal.hpp"
+#include "speleo/robot_agent/keyframe_outbox.hpp"
 
 namespace {
 
@@ -79,6 +81,25 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "journal: %s\n", error.c_str());
         return 1;
       }
+    }
+  }
+  // Robot 1's outbox: three records, then a claimed number (the header's slot) past them.
+  std::filesystem::create_directories(out / "outbox");
+  const std::filesystem::path outbox = out / "outbox" / "seed-3-records-1-claim.sgo";
+  std::filesystem::remove(outbox);
+  {
+    speleo::robot_agent::KeyframeOutbox box(outbox, 1, false);
+    std::string error;
+    for (std::size_t i = 0; i < seeds.size(); ++i) {
+      const speleo::Keyframe msg = speleo::idl::to_message(seeds[i], {1, i, 1000 + i}, {true, i == 2});
+      if (!box.append(msg, error)) {
+        std::fprintf(stderr, "outbox: %s\n", error.c_str());
+        return 1;
+      }
+    }
+    if (!box.claim(seeds.size(), error)) {
+      std::fprintf(stderr, "outbox: %s\n", error.c_str());
+      return 1;
     }
   }
   std::printf("%s\n", out.c_str());

@@ -1,8 +1,8 @@
 # Multi-host tests (issue 9): real processes in network namespaces (deploy/netns/speleo-netns.sh), shaped links,
 # the discovery server; each skips with a message where namespaces cannot be made (no root / CAP_NET_ADMIN).
 # test_multihost: the whole chain (label multihost); test_multihost_fault: link loss/delay and outage (labels
-# fault and multihost). Domains 120-125, one network namespace prefix per test (spl120-...; the secured chain:
-# domain 125, spl125).
+# fault and multihost). Domains 120-125 and 128, one network namespace prefix per test (spl120-...; the secured
+# chain: domain 125, spl125; the outage within the lease: domain 128, spl128).
 # (speleo-mission and the services are added after tests/: names resolve at generate time.)
 set(multihost_support multihost_lab.cpp "${CMAKE_CURRENT_SOURCE_DIR}/../integration/child_process.cpp")
 foreach(suite chain fault)

@@ -3,8 +3,11 @@
 /// own network namespaces, discovery through the discovery server, the robot on a 0.25 Mbit/s tbf link.
 /// - 10 % packet loss and 200 ms delay each way (speleo-link-forwarder, tests/multihost/loss-mission.yaml,
 ///   domain 121): every keyframe the robot published reaches the mothership, once.
-/// - a 60 s outage (the robot's link down, outage-mission.yaml, domain 124; DISABLED: the same with a second
-///   robot beside it, outage-peer-mission.yaml, domain 123): nothing
+/// - a 60 s outage within every participant's lease (dds.lease_duration_s 90, outage-lease-mission.yaml,
+///   domain 128): robot 1's link down with robot 2 beside it; nobody is dropped, the queue holds and drains
+///   to the mothership and to robot 2.
+/// - a 60 s outage longer than the 3 s lease (with a second robot beside robot 1, outage-peer-mission.yaml,
+///   domain 123; DISABLED: one robot, outage-mission.yaml, domain 124): nothing
 ///   reaches the mothership while it lasts, the robot's writer keeps every keyframe (no write failure), and
 ///   the queue drains after: the mothership ends with every keyframe of both robots, once, and robot 2 with
 ///   every one of robot 1's applied once.
@@ -170,20 +173,6 @@ TEST(LinkFault, DISABLED_SixtySecondOutageHoldsTheQueueAndDrainsAfter) {
             << ", keyframes_rewritten " << r1["keyframes_rewritten"] << std::endl;
 }
 
-// The same outage with a second robot beside robot 1 (outage-peer-mission.yaml, domain 123): robot 2's reader
-// of robot 1's keyframes meets the same re-match as the mothership's (robot 2's stall watch:
-// dds.peer_stall_timeout_s). This mission shapes robot 1's keyframe datagrams (link_budget.pacing unit
-// datagram): Fast DDS's flow controller charges a datagram sent to several unicast readers once
-// (RTPSMessageGroup counts a message's length once for all its destinations), so with a peer and the
-// mothership matched a robot draining its backlog after the outage put twice its 0.2 Mbit/s budget on its
-// 0.25 Mbit/s tbf link, overflowed the tbf queue, and recovered only through repairs and the stall watches
-// (103-138 s, 1-3 reader recreations in four runs, 2026-12-20); shaped, each datagram is charged to every
-// destination (90-97 s, no recreation in three runs).
-// DISABLED again (2026-12-20, session 7): run alone it passed 3 of 3 (90-97 s, no recreation), but in a
-// fresh-clone .ci/run beside the rest of the suite (-j2) it failed: robot 1 renewed its writer and wrote its
-// 36 keyframes again, yet the mothership and robot 2 stopped at 10 of 36 and four reader recreations each
-// did not help (a stall of the shaped writer under load? LinkShaper with a renewed writer?). Run it with
-//   build/tests/multihost/test_multihost_fault --gtest_also_run_disabled_tests --gtest_filter='*Peer*'
 /// What a 60 s outage of robot 1's link with robot 2 beside it ended with (stats.json of both robots and the
 /// mothership's summary), once robot 2 holds every keyframe of robot 1 and the mothership every keyframe.
 struct PeerOutage {
@@ -244,7 +233,22 @@ PeerOutage outage_with_a_peer(const std::string& prefix, const std::string& subn
   return r;
 }
 
-TEST(LinkFault, DISABLED_SixtySecondOutageWithAPeerRobotReachesTheMothershipAndThePeer) {
+// The same outage with a second robot beside robot 1 (outage-peer-mission.yaml, domain 123): robot 2's reader
+// of robot 1's keyframes meets the same re-match as the mothership's (robot 2's stall watch:
+// dds.peer_stall_timeout_s). This mission shapes robot 1's keyframe datagrams (link_budget.pacing unit
+// datagram): Fast DDS's flow controller charges a datagram sent to several unicast readers once
+// (RTPSMessageGroup counts a message's length once for all its destinations), so with a peer and the
+// mothership matched a robot draining its backlog after the outage put twice its 0.2 Mbit/s budget on its
+// 0.25 Mbit/s tbf link, overflowed the tbf queue, and recovered only through repairs and the stall watches
+// (103-138 s, 1-3 reader recreations in four runs, 2026-12-20); shaped, each datagram is charged to every
+// destination (90-97 s, no recreation in three runs).
+// Disabled from 2026-12-20 to 2026-12-21: beside the rest of the suite robot 1 renewed its writer and wrote
+// its 36 keyframes again, yet the mothership and robot 2 stopped at 10 of 36, and reader recreations did not
+// help. The cause was the shaper's queue (shaper_queue.hpp): each heartbeat ahead of the repairs brought back
+// a request for everything missing and the queue grew without bound (9.8 MB after one such outage). Since the
+// queue keeps one copy of each fragment it passed 3 of 3 runs beside another outage test (104-106 s, no
+// reader recreation).
+TEST(LinkFault, SixtySecondOutageWithAPeerRobotReachesTheMothershipAndThePeer) {
   if (const auto why = netns_unavailable()) GTEST_SKIP() << *why;
   (void)outage_with_a_peer("spl123", "10.77.123", "outage-peer-mission.yaml");
 }

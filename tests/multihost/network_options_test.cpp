@@ -162,7 +162,8 @@ TEST(MissionHosts, PeersByRoleGiveEachProcessOnlyThePeersItExchangesWith) {
 }
 
 // dds.lease_duration_s reaches every process (robot and mothership configs, the relay's and Earth station's
-// args) and the discovery server's own XML; without it everybody keeps 3 s; out of range is refused by name.
+// args) and the discovery server's own XML; without it the processes keep 3 s and the server Fast DDS's 20 s;
+// out of range is refused by name.
 TEST(MissionLease, EveryProcessAndTheDiscoveryServerGetTheMissionsLease) {
   ScratchDir dir;
   const std::string robots =
@@ -193,7 +194,8 @@ TEST(MissionLease, EveryProcessAndTheDiscoveryServerGetTheMissionsLease) {
   write_file(dir / "robot.yaml", mission::robot_config_yaml(plain, 0));
   EXPECT_EQ(robot_agent::load_robot_options(dir / "robot.yaml").dds.lease_duration_s,
             qos::ParticipantOptions{}.lease_duration_s);
-  EXPECT_NE(mission::discovery_server_xml(plain).find("<sec>3</sec><nanosec>0</nanosec>"), std::string::npos);
+  EXPECT_NE(mission::discovery_server_xml(plain).find("<sec>20</sec><nanosec>0</nanosec>"),
+            std::string::npos);
   EXPECT_NE(mission_error("dds: {domain_id: 1, lease_duration_s: 0.2}\n").find("dds.lease_duration_s"),
             std::string::npos);
 }

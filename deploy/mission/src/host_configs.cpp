@@ -57,8 +57,9 @@ std::string discovery_server_xml(const MissionOptions& m) {
   const std::size_t colon = server.rfind(':');
   char id[3];
   std::snprintf(id, sizeof id, "%02x", m.network.discovery_server_id);
-  // The server's own lease, the mission's: its clients drop it only after as long a silence as it drops them.
-  const double lease = m.network.lease_duration_s.value_or(3.0);
+  // The server's own lease (how long its clients wait for it; each client's own lease is how long the server
+  // waits for that client): the mission's, or Fast DDS's default 20 s, what the server had before.
+  const double lease = m.network.lease_duration_s.value_or(kDefaultServerLeaseS);
   const auto lease_s = static_cast<long long>(lease);
   const auto lease_ns = static_cast<long long>(std::llround((lease - static_cast<double>(lease_s)) * 1e9));
   std::ostringstream x;

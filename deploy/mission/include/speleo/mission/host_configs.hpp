@@ -33,8 +33,12 @@ namespace speleo::mission {
                                                                     const std::filesystem::path& dir,
                                                                     std::uint64_t epoch_ns);
 
+/// The discovery server's own lease when the mission sets no dds.lease_duration_s (Fast DDS's default).
+inline constexpr double kDefaultServerLeaseS = 20.0;
+
 /// @brief The discovery server's XML (deploy/discovery/discovery_server.xml's form) for @p mission's
-/// dds.discovery. @throws std::invalid_argument when the mission has no discovery server.
+/// dds.discovery, its lease the mission's dds.lease_duration_s (or kDefaultServerLeaseS).
+/// @throws std::invalid_argument when the mission has no discovery server.
 [[nodiscard]] std::string discovery_server_xml(const MissionOptions& mission);
 
 }  // namespace speleo::mission
