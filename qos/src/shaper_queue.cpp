@@ -17,11 +17,25 @@ ShaperQueue::LocatorKey ShaperQueue::key_of(const eprosima::fastdds::rtps::Locat
   return k;
 }
 
+bool ShaperQueue::covered(const LocatorKey& at, const SampleRef& s) const {
+  // A waiting copy for every participant at that locator (no INFO_DST) or for every reader of it (reader id
+  // unknown) reaches this fragment's reader too.
+  for (const bool any_participant : {false, true}) {
+    for (const bool any_reader : {false, true}) {
+      SampleRef c = s;
+      if (any_participant) c.destination = {};
+      if (any_reader) c.reader = {};
+      if (waiting_.count({at, c})) return true;
+    }
+  }
+  return false;
+}
+
 bool ShaperQueue::all_waiting(const ShapedDatagram& d) const {
   for (const auto& locator : d.destinations) {
     const LocatorKey at = key_of(locator);
     for (const SampleRef& s : d.samples) {
-      if (!waiting_.count({at, s})) return false;
+      if (!covered(at, s)) return false;
     }
   }
   return true;

@@ -80,6 +80,24 @@ TEST(ShaperQueue, AFragmentWaitingForEveryDestinationIsDroppedUntilItIsSent) {
   EXPECT_EQ(q.push(datagram(9, {1}), parsed({fragment(5, 1)})), QueuedAs::kAdded) << "sent: may go again";
 }
 
+TEST(ShaperQueue, AWaitingCopyForEveryReaderAtALocatorCoversARepairForOneOfThem) {
+  ShaperQueue q;
+  SampleRef to_all = fragment(5, 1, 0);  // no INFO_DST, reader id unknown: a new sample to everybody
+  (void)q.push(datagram(1, {1, 2}), parsed({to_all}));
+  SampleRef repair = fragment(5, 1, 7);  // INFO_DST and reader 7: a repair for one reader
+  repair.destination[0] = 0x01;
+  EXPECT_EQ(q.push(datagram(2, {1}), parsed({repair})), QueuedAs::kDuplicate);
+  SampleRef for_participant = repair;
+  for_participant.reader = {};
+  EXPECT_EQ(q.push(datagram(3, {2}), parsed({for_participant})), QueuedAs::kDuplicate);
+  (void)q.pop();
+  EXPECT_EQ(q.push(datagram(4, {1}), parsed({repair})), QueuedAs::kAdded);
+  SampleRef other_reader = repair;
+  other_reader.reader[3] = 9;
+  EXPECT_EQ(q.push(datagram(5, {1}), parsed({other_reader})), QueuedAs::kAdded)
+      << "a copy for reader 7 does not reach reader 9";
+}
+
 TEST(ShaperQueue, AGapOrAnUnknownSubmessageAlwaysGoes) {
   ShaperQueue q;
   (void)q.push(datagram(1, {1}), parsed({fragment(5, 1)}));
@@ -120,10 +138,16 @@ TEST(ShaperQueue, LanesTakeTurnsEachInOrder) {
 struct NaiveQueue {
   std::vector<ShapedDatagram> waiting;
 
+  /// A waiting datagram to @p at with @p s, or with s for every reader or participant there.
   [[nodiscard]] bool holds(const Locator& at, const SampleRef& s) const {
+    const auto covers = [&](const SampleRef& w) {
+      return w.sequence == s.sequence && w.first_fragment == s.first_fragment &&
+             (w.destination == s.destination || w.destination == GuidPrefixBytes{}) &&
+             (w.reader == s.reader || w.reader == EntityIdBytes{});
+    };
     return std::any_of(waiting.begin(), waiting.end(), [&](const ShapedDatagram& d) {
       return std::count(d.destinations.begin(), d.destinations.end(), at) &&
-             std::count(d.samples.begin(), d.samples.end(), s);
+             std::any_of(d.samples.begin(), d.samples.end(), covers);
     });
   }
   QueuedAs push(ShapedDatagram d, const WriterDatagram& p) {
@@ -166,6 +190,7 @@ TEST(ShaperQueue, AgreesWithAFlatListScannedWhole) {
   NaiveQueue naive;
   const std::vector<std::vector<std::uint32_t>> lanes = {{1}, {2}, {1, 2}, {3}};
   std::uint32_t tag = 0;
+  std::map<QueuedAs, int> outcomes;
   for (int step = 0; step < 20000; ++step) {
     if (rng() % 3 == 0 && !q.empty()) {
       const ShapedDatagram d = q.pop();
@@ -177,16 +202,22 @@ TEST(ShaperQueue, AgreesWithAFlatListScannedWhole) {
       ++tag;
       std::vector<SampleRef> samples;
       const unsigned n = rng() % 3;  // 0: heartbeat only
-      for (unsigned i = 0; i < n; ++i)
+      for (unsigned i = 0; i < n; ++i) {
         samples.push_back(fragment(rng() % 6, 1 + rng() % 3, static_cast<std::uint8_t>(rng() % 2)));
+        if (rng() % 2 != 0) samples.back().reader = {};
+        if (rng() % 2 != 0) samples.back().destination[0] = 1;
+      }
       const WriterDatagram p =
           parsed(samples, {heartbeat(static_cast<std::uint8_t>(rng() % 2))}, rng() % 20 == 0);
       const QueuedAs expected = naive.push(d, p);
       ASSERT_EQ(q.push(std::move(d), p), expected) << "step " << step;
+      ++outcomes[expected];
     }
     ASSERT_EQ(q.size(), naive.waiting.size()) << "step " << step;
     ASSERT_EQ(q.cost(), naive.cost()) << "step " << step;
   }
+  for (const QueuedAs o : {QueuedAs::kAdded, QueuedAs::kDuplicate, QueuedAs::kHeartbeatReplaced})
+    EXPECT_GT(outcomes[o], 500) << "each rule exercised: " << static_cast<int>(o);
 }
 
 }  // namespace

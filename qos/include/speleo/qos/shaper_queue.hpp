@@ -10,9 +10,10 @@
 /// keyframes for two readers had ~10 heartbeats a second waiting ahead of each repair, so each second of
 /// queue bought ten more repairs of everything: its queue grew to 9.8 MB (390 s of its 0.2 Mbit/s link) and
 /// one reader was never served (tests/multihost/fault_test.cpp, 2026-12-21). Here a datagram whose every
-/// DATA / DATA_FRAG is already waiting for each of its destinations is dropped (the waiting copy goes out
-/// first and is the same bytes' worth), and a heartbeat-only datagram replaces the one still waiting for the
-/// same destinations and reader (the newer says all the older did): the queue holds at most the writer's
+/// DATA / DATA_FRAG is already waiting for each of its destinations (for its reader, or for every reader
+/// there: no INFO_DST, reader id unknown, as Fast DDS sends new samples) is dropped (the waiting copy goes
+/// out first and is the same bytes' worth), and a heartbeat-only datagram replaces the one still waiting for
+/// the same destinations and reader (the newer says all the older did): the queue holds at most the writer's
 /// history once per reader, plus one heartbeat each.
 ///
 /// Lanes: repairs go to one reader at a time, so with one queue a reader whose repairs were asked for second
@@ -74,6 +75,8 @@ class ShaperQueue {
   using PendingKey = std::pair<LocatorKey, SampleRef>;
   [[nodiscard]] static LocatorKey key_of(const eprosima::fastdds::rtps::Locator& l);
   [[nodiscard]] static LaneKey lane_of(const ShapedDatagram& d);
+  /// A copy of @p s waiting for @p at: for its reader, or for every reader or participant there.
+  [[nodiscard]] bool covered(const LocatorKey& at, const SampleRef& s) const;
   [[nodiscard]] bool all_waiting(const ShapedDatagram& d) const;
 
   std::map<LaneKey, std::deque<ShapedDatagram>> lanes_;  // only lanes with datagrams waiting
