@@ -275,7 +275,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
   const Fields ms = top.child("mothership");
   ms.only({"enabled", "id", "export_period_s", "octomap_resolution", "ply_points", "max_divergence",
            "max_components", "summary_period_s", "keyframe_priority", "keyframe_deadline_s",
-           "summary_priority", "summary_deadline_s", "stall_timeout_s"});
+           "summary_priority", "summary_deadline_s", "stall_timeout_s", "restart"});
   MissionMothership& mo = m.mothership;
   mo.enabled = ms.boolean("enabled", mo.enabled);
   mo.id = static_cast<std::uint32_t>(ms.integer("id", mo.id, 0, UINT32_MAX));
@@ -292,6 +292,7 @@ MissionOptions load_mission(const std::filesystem::path& path) {
       static_cast<std::uint32_t>(ms.integer("summary_priority", mo.summary_priority, 0, 1000));
   mo.summary_deadline_s = ms.number("summary_deadline_s", mo.summary_deadline_s, 0.0, 1e7);
   mo.stall_timeout_s = ms.number("stall_timeout_s", mo.stall_timeout_s, 0.0, 86400.0);
+  mo.restart = read_restart(ms, RestartPolicy{});
 
   if (top.has("coverage_log")) m.coverage_log = explore::read_coverage_log(top.child("coverage_log"));
 

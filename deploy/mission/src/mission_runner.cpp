@@ -139,23 +139,26 @@ void make_pki(const MissionOptions& m, const std::filesystem::path& script,
   return j.is_object() && j.value("state", "") == "settled";
 }
 
-/// One robot's process over the mission: its current child, and the deaths it was restarted after.
-struct RobotProcess {
+/// One robot's or the mothership's process over the mission: its current child, and the deaths it was
+/// restarted after.
+struct ManagedProcess {
   Child child;
   bool started = false;
   std::optional<Clock::time_point> restart_at;  ///< dead, to be started again then (RestartPolicy)
   std::vector<int> earlier_exit_codes;          ///< of the deaths it was restarted after
 };
 
+/// Before a restart of @p p: a line in its @p log saying which and after what.
+void note_restart(const std::filesystem::path& log, const ManagedProcess& p) {
+  std::ofstream(log, std::ios::app) << "--- speleo-mission: restart " << p.earlier_exit_codes.size()
+                                    << " after exit " << p.earlier_exit_codes.back() << " ---" << std::endl;
+}
+
 /// Starts robot @p i of @p m (a restart: its log appended to, after a line saying so).
 void start_robot(const MissionOptions& m, const RunOptions& run, std::size_t i,
-                 const std::filesystem::path& dir, RobotProcess& p) {
+                 const std::filesystem::path& dir, ManagedProcess& p) {
   const bool restart = p.started;
-  if (restart) {
-    std::ofstream(dir / "robot.log", std::ios::app)
-        << "--- speleo-mission: restart " << p.earlier_exit_codes.size() << " after exit "
-        << p.earlier_exit_codes.back() << " ---" << std::endl;
-  }
+  if (restart) note_restart(dir / "robot.log", p);
   p.child = start(in_host(m, "robot" + std::to_string(m.robots[i].id),
                           {run.robot_executable.string(), "--config", (dir / "robot.yaml").string(),
                            "--output", dir.string()}),
@@ -164,25 +167,51 @@ void start_robot(const MissionOptions& m, const RunOptions& run, std::size_t i,
   p.restart_at.reset();
 }
 
-/// Robot @p i has exited (before the stop): schedules its restart when its policy allows one more, telling
-/// @p out. false: the mission must stop (robot_failed).
-[[nodiscard]] bool schedule_restart(const MissionRobot& r, const std::filesystem::path& dir, double now_s,
-                                    RobotProcess& p, std::ostream& out) {
+/// Starts the mothership on @p dir (a restart: its log appended to; it replays its journal there).
+void start_mothership(const MissionOptions& m, const RunOptions& run, const std::filesystem::path& dir,
+                      ManagedProcess& p) {
+  const bool restart = p.started;
+  if (restart) note_restart(dir / "mothership.log", p);
+  p.child =
+      start(in_host(m, "mothership",
+                    {run.mothership_executable.string(), "--config", (dir / "mothership.yaml").string()}),
+            dir / "mothership.log", SIGTERM, restart);
+  p.started = true;
+  p.restart_at.reset();
+}
+
+/// @p who ("robot 2", "mothership") has exited before the stop: schedules its restart when @p policy allows
+/// one more, telling @p out. false: the mission must stop.
+[[nodiscard]] bool schedule_restart(const std::string& who, const RestartPolicy& policy, double now_s,
+                                    ManagedProcess& p, std::ostream& out) {
   const int code = *p.child.exit_code;
-  if (!r.restart.on_failure || p.earlier_exit_codes.size() >= r.restart.max_restarts) {
-    out << "  robot " << r.id << " exited " << code << " at " << now_s << " s"
-        << (r.restart.on_failure ? " after " + std::to_string(p.earlier_exit_codes.size()) + " restarts" : "")
+  if (!policy.on_failure || p.earlier_exit_codes.size() >= policy.max_restarts) {
+    out << "  " << who << " exited " << code << " at " << now_s << " s"
+        << (policy.on_failure ? " after " + std::to_string(p.earlier_exit_codes.size()) + " restarts" : "")
         << std::endl;
     return false;
   }
   p.earlier_exit_codes.push_back(code);
-  p.restart_at = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                    std::chrono::duration<double>(r.restart.delay_s));
-  std::filesystem::remove(dir / "status.json");  // the dead run's state is not the new one's
-  out << "  robot " << r.id << " exited " << code << " at " << now_s << " s; restart "
-      << p.earlier_exit_codes.size() << " of " << r.restart.max_restarts << " in " << r.restart.delay_s
-      << " s" << std::endl;
+  p.restart_at = Clock::now() +
+                 std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(policy.delay_s));
+  out << "  " << who << " exited " << code << " at " << now_s << " s; restart " << p.earlier_exit_codes.size()
+      << " of " << policy.max_restarts << " in " << policy.delay_s << " s" << std::endl;
   return true;
+}
+
+/// Polls the mothership (when the mission has one): restarts it when due, schedules a restart when it died.
+/// false: it died and its policy allows no restart (the mission must stop).
+[[nodiscard]] bool watch_mothership(const MissionOptions& m, const RunOptions& run,
+                                    const std::filesystem::path& dir, ManagedProcess& p, double now_s,
+                                    std::ostream& out) {
+  if (!p.started) return true;
+  if (p.restart_at && Clock::now() >= *p.restart_at) {
+    start_mothership(m, run, dir, p);
+    out << "  mothership restarted (pid " << p.child.pid << ") at " << now_s << " s" << std::endl;
+  }
+  p.child.poll();
+  if (!p.child.exit_code || p.restart_at) return true;
+  return schedule_restart("mothership", m.mothership.restart, now_s, p, out);
 }
 
 }  // namespace
@@ -198,7 +227,7 @@ bool MissionOutcome::ok() const {
   for (const RobotOutcome& r : robots) {
     if (!r.problem.empty()) return false;
   }
-  return !robots.empty() && services_ok;
+  return !robots.empty() && services_ok && stop_reason != "mothership_failed";
 }
 
 MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& run,
@@ -238,16 +267,15 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
         << std::endl;
   }
   // The mothership (issue 5): started before the robots, stopped after them (SIGTERM: a final export).
-  Child mothership;
+  ManagedProcess mothership_proc;
+  const std::filesystem::path mothership_dir = run.output_dir / "mothership";
   if (mission.mothership.enabled) {
-    const std::filesystem::path dir = run.output_dir / "mothership";
-    std::filesystem::create_directories(dir);
-    write_text(dir / "mothership.yaml", mothership_config_yaml(mission, std::filesystem::absolute(dir)));
-    mothership =
-        start(in_host(mission, "mothership",
-                      {run.mothership_executable.string(), "--config", (dir / "mothership.yaml").string()}),
-              dir / "mothership.log");
-    out << "  mothership started (pid " << mothership.pid << "), exports in " << dir.string() << std::endl;
+    std::filesystem::create_directories(mothership_dir);
+    write_text(mothership_dir / "mothership.yaml",
+               mothership_config_yaml(mission, std::filesystem::absolute(mothership_dir)));
+    start_mothership(mission, run, mothership_dir, mothership_proc);
+    out << "  mothership started (pid " << mothership_proc.child.pid << "), exports in "
+        << mothership_dir.string() << std::endl;
   }
   // The relay chain and the Earth station (issue 6): started first, on one mission clock, stopped last.
   std::vector<std::pair<std::string, Child>> services;
@@ -273,14 +301,14 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       out << "  " << name << " started (pid " << services.back().second.pid << ")" << std::endl;
     }
   }
-  std::vector<RobotProcess> procs(mission.robots.size());
+  std::vector<ManagedProcess> procs(mission.robots.size());
   const auto t0 = Clock::now();
   const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
   out << "mission " << mission.name << ": " << mission.robots.size() << " robots, domain "
       << mission.domain_id << ", " << mission.transport << ", at most " << duration_s << " s" << std::endl;
   while (true) {
     for (std::size_t i = 0; i < procs.size(); ++i) {
-      RobotProcess& p = procs[i];
+      ManagedProcess& p = procs[i];
       const bool due = p.started ? p.restart_at && Clock::now() >= *p.restart_at
                                  : elapsed() >= mission.robots[i].start_delay_s;
       if (due) {
@@ -293,15 +321,24 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     }
     bool failed = false, settled = true;
     for (std::size_t i = 0; i < procs.size(); ++i) {
-      RobotProcess& p = procs[i];
+      ManagedProcess& p = procs[i];
       // A robot only exits when told to: a death is a failure, unless its restart policy starts it again.
-      if (p.child.exit_code && !p.restart_at &&
-          !schedule_restart(mission.robots[i], dirs[i], elapsed(), p, out))
-        failed = true;
+      if (p.child.exit_code && !p.restart_at) {
+        const MissionRobot& r = mission.robots[i];
+        if (schedule_restart("robot " + std::to_string(r.id), r.restart, elapsed(), p, out)) {
+          std::filesystem::remove(dirs[i] / "status.json");  // the dead run's state is not the new one's
+        } else {
+          failed = true;
+        }
+      }
       if (!p.started || p.restart_at || !robot_settled(dirs[i])) settled = false;
     }
     if (failed) {
       outcome.stop_reason = "robot_failed";
+      break;
+    }
+    if (!watch_mothership(mission, run, mothership_dir, mothership_proc, elapsed(), out)) {
+      outcome.stop_reason = "mothership_failed";
       break;
     }
     if (settled && mission.stop_when_settled) {
@@ -371,6 +408,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       c.exit_code = 128 + SIGKILL;
     }
   }
+  Child& mothership = mothership_proc.child;
   if (mothership.pid > 0) {
     mothership.poll();
     if (!mothership.exit_code) kill(mothership.pid, SIGTERM);
@@ -456,6 +494,12 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     }
     report["robots"].push_back(jr);
     outcome.robots.push_back(r);
+  }
+  if (mothership_proc.started) {
+    report["mothership"] = {{"exit_code", mothership.exit_code.value_or(-1)},
+                            {"restarts", mothership_proc.earlier_exit_codes.size()},
+                            {"earlier_exit_codes", mothership_proc.earlier_exit_codes},
+                            {"log", (mothership_dir / "mothership.log").string()}};
   }
   for (const auto& [name, c] : services) {
     report["services"].push_back({{"name", name},

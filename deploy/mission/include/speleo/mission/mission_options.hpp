@@ -140,6 +140,11 @@ struct MissionMothership {
   std::uint32_t summary_priority = 2;
   double summary_deadline_s = 3600.0;
   double stall_timeout_s = 10.0;  ///< the mothership's keyframe stall watch (dds.stall_timeout_s; 0: off)
+  /// `mothership: {restart: {...}}`: a mothership that dies is started again on its folder, where it replays
+  /// its journal and the robots' writers serve it their histories again (their keyframes it holds already
+  /// are dropped). Off by default; the mission's `restart:` is the robots' only. Without it a mothership's
+  /// death stops the mission (mothership_failed).
+  RestartPolicy restart;
 };
 
 /// @brief `dds.security`: DDS Security for every process of the mission, each with its own identity
