@@ -152,7 +152,11 @@ void LinkShaper::run() {
     ShapedDatagram d = queue_.pop();
     in_flight_ = d.cost;
     const auto at = pacer_.reserve(d.cost, std::chrono::steady_clock::now());
-    if (cv_.wait_until(lock, at, [this] { return stop_; })) return;
+    if (cv_.wait_until(lock, at, [this] { return stop_; })) {
+      in_flight_ = 0;  // stopped before its slot: dropped like the rest of the queue
+      ++stats_.dropped_at_stop;
+      return;
+    }
     lock.unlock();
     ArrayLocatorsIterator first(d.destinations.data());
     ArrayLocatorsIterator last(d.destinations.data() + d.destinations.size());

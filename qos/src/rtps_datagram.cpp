@@ -57,7 +57,7 @@ WriterDatagram parse_writer_datagram(const std::uint8_t* data, std::uint32_t siz
     std::uint32_t len = read_u16(p + 2, little);
     const std::uint8_t* body = p + 4;
     if (len == 0 && id != kPad && id != kInfoTs) len = static_cast<std::uint32_t>(end - body);
-    if (body + len > end) {
+    if (len > static_cast<std::uint32_t>(end - body)) {
       out.malformed = true;
       return out;
     }
@@ -70,10 +70,12 @@ WriterDatagram parse_writer_datagram(const std::uint8_t* data, std::uint32_t siz
       }
       destination = bytes_at<12>(body);
     } else if (is_data) {
-      if (len < (id == kData ? 20u : 24u)) {
+      if (len < (id == kData ? 20u : 26u)) {  // up to the sequence number; DATA_FRAG: its fragment count
         out.malformed = true;
         return out;
       }
+      // A DATA_FRAG of several fragments is not a unit the shaper's queue keys on: counted as other.
+      if (id == kDataFrag && read_u16(body + 24, little) != 1) out.other = true;
       if (is_writer(body + 8)) {
         out.carries_writer = true;
         out.samples.push_back({destination, bytes_at<4>(body + 4), read_sequence(body + 12, little),

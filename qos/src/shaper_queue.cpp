@@ -8,6 +8,11 @@
 #include <cstring>
 
 namespace speleo::qos {
+namespace {
+
+constexpr std::uint8_t kHeartbeatId = 0x07;  // HEARTBEAT_FRAG (0x13) names one sample: never replaced
+
+}  // namespace
 
 ShaperQueue::LocatorKey ShaperQueue::key_of(const eprosima::fastdds::rtps::Locator& l) {
   LocatorKey k{};
@@ -52,14 +57,21 @@ QueuedAs ShaperQueue::push(ShapedDatagram d, const WriterDatagram& parsed) {
   d.samples = parsed.samples;
   d.heartbeat_only.reset();
   const bool plain = !parsed.malformed && !parsed.other;
-  // Only a datagram of nothing but fragments (and heartbeats) is a duplicate: a GAP, or any submessage this
-  // queue does not understand, always goes.
+  // Only a datagram of fragments (and heartbeats) is a duplicate: a GAP, or any submessage this queue does
+  // not understand, always goes. A heartbeat riding with duplicate fragments goes with them: the writer's
+  // periodic heartbeat (100 ms) says the same again, and this writer's liveliness is the participant's
+  // (AUTOMATIC), not its heartbeats'. Keeping such datagrams whole let the duplicates back in: the queue grew
+  // by a third and a peer robot's stall watch fired in 2 of 3 outage runs (2026-12-21).
   if (plain && !d.samples.empty() && all_waiting(d)) return QueuedAs::kDuplicate;
   LaneKey key = lane_of(d);
   std::deque<ShapedDatagram>& lane = lanes_[key];
-  if (plain && d.samples.empty() && parsed.heartbeats.size() == 1) {
+  if (plain && d.samples.empty() && parsed.heartbeats.size() == 1 &&
+      parsed.heartbeats.front().submessage_id == kHeartbeatId) {
     d.heartbeat_only = parsed.heartbeats.front();
-    // From the back: a waiting heartbeat of this reader is usually among the lane's last datagrams.
+    // In the waiting one's place: readers keep hearing heartbeats at the lane's pace while a backlog drains
+    // (taken to the back, a heartbeat waited behind the whole backlog and a reader missing a sample it lost
+    // on the link asked for it only then: a peer robot's stall watch fired, 1 run of 2, 2026-12-21). It may
+    // announce samples still waiting behind it; their repairs are dropped as duplicates.
     for (auto it = lane.rbegin(); it != lane.rend(); ++it) {
       if (it->heartbeat_only != d.heartbeat_only) continue;
       cost_ = cost_ - it->cost + d.cost;

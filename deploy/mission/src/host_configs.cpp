@@ -60,8 +60,8 @@ std::string discovery_server_xml(const MissionOptions& m) {
   // The server's own lease (how long its clients wait for it; each client's own lease is how long the server
   // waits for that client): the mission's, or Fast DDS's default 20 s, what the server had before.
   const double lease = m.network.lease_duration_s.value_or(kDefaultServerLeaseS);
-  const auto lease_s = static_cast<long long>(lease);
-  const auto lease_ns = static_cast<long long>(std::llround((lease - static_cast<double>(lease_s)) * 1e9));
+  const long long lease_total_ns = std::llround(lease * 1e9);
+  const long long lease_s = lease_total_ns / 1'000'000'000, lease_ns = lease_total_ns % 1'000'000'000;
   std::ostringstream x;
   x << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
     << "<!-- Written by speleo-mission configs from " << m.file.string()

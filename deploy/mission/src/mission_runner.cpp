@@ -227,7 +227,7 @@ bool MissionOutcome::ok() const {
   for (const RobotOutcome& r : robots) {
     if (!r.problem.empty()) return false;
   }
-  return !robots.empty() && services_ok && stop_reason != "mothership_failed";
+  return !robots.empty() && services_ok && !mothership_down && stop_reason != "mothership_failed";
 }
 
 MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& run,
@@ -341,6 +341,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       outcome.stop_reason = "mothership_failed";
       break;
     }
+    if (mothership_proc.restart_at) settled = false;  // down, to be started again: nothing is settled
     if (settled && mission.stop_when_settled) {
       outcome.stop_reason = "settled";
       break;
@@ -408,6 +409,9 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
       c.exit_code = 128 + SIGKILL;
     }
   }
+  // Stopped while the mothership waited for its restart: it made no final export.
+  outcome.mothership_down = mothership_proc.restart_at.has_value();
+  if (outcome.mothership_down) out << "  mothership down at the stop (its restart was pending)" << std::endl;
   Child& mothership = mothership_proc.child;
   if (mothership.pid > 0) {
     mothership.poll();
@@ -499,6 +503,7 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     report["mothership"] = {{"exit_code", mothership.exit_code.value_or(-1)},
                             {"restarts", mothership_proc.earlier_exit_codes.size()},
                             {"earlier_exit_codes", mothership_proc.earlier_exit_codes},
+                            {"down_at_stop", outcome.mothership_down},
                             {"log", (mothership_dir / "mothership.log").string()}};
   }
   for (const auto& [name, c] : services) {

@@ -56,30 +56,41 @@ inline void put_u32(Bytes& b, std::uint32_t v, bool little = true) {
   for (int i = 0; i < 4; ++i) b.push_back(static_cast<std::uint8_t>(v >> (little ? 8 * i : 24 - 8 * i)));
 }
 
-/// DATA body: extraFlags, octetsToInlineQos = 16, reader id, writer id, sequence number @p sn (high 0),
+/// A 16-bit value in the given endianness.
+inline void put_u16(Bytes& b, std::uint16_t v, bool little = true) {
+  b.push_back(static_cast<std::uint8_t>(little ? v : v >> 8));
+  b.push_back(static_cast<std::uint8_t>(little ? v >> 8 : v));
+}
+
+/// DATA body: extraFlags, octetsToInlineQos = 16, reader id, writer id, sequence number (@p high, @p sn),
 /// @p payload bytes.
 [[nodiscard]] inline Bytes data_body(const EntityId& writer, std::size_t payload, std::uint32_t sn = 0,
-                                     bool little = true, const EntityId& reader = kReader) {
-  Bytes b = {0, 0, 16, 0};
+                                     bool little = true, const EntityId& reader = kReader,
+                                     std::uint32_t high = 0) {
+  Bytes b = {0, 0};
+  put_u16(b, 16, little);
   put(b, reader);
   put(b, writer);
-  put_u32(b, 0, little);
+  put_u32(b, high, little);
   put_u32(b, sn, little);
   zeros(b, payload);
   return b;
 }
 
-/// DATA_FRAG body: ... sequence number @p sn, fragmentStartingNum @p first, fragmentsInSubmessage,
-/// fragmentSize, sampleSize, then the fragment.
+/// DATA_FRAG body: ... sequence number @p sn, fragmentStartingNum @p first, fragmentsInSubmessage
+/// @p count, fragmentSize, sampleSize, then the fragment.
 [[nodiscard]] inline Bytes data_frag_body(const EntityId& writer, std::size_t fragment, std::uint32_t sn = 0,
-                                          std::uint32_t first = 1, bool little = true) {
-  Bytes b = {0, 0, 28, 0};
+                                          std::uint32_t first = 1, bool little = true,
+                                          std::uint16_t count = 1) {
+  Bytes b = {0, 0};
+  put_u16(b, 28, little);
   put(b, kReader);
   put(b, writer);
   put_u32(b, 0, little);
   put_u32(b, sn, little);
   put_u32(b, first, little);
-  zeros(b, 2 + 2 + 4 + fragment);
+  put_u16(b, count, little);
+  zeros(b, 2 + 4 + fragment);
   return b;
 }
 

@@ -79,6 +79,36 @@ TEST(RtpsDatagram, EachSubmessageTakesTheInfoDstBeforeIt) {
   EXPECT_FALSE(d.other);
 }
 
+TEST(RtpsDatagram, HighSequenceWordsHeartbeatFlagsAndFragmentHeartbeatsAreRead) {
+  Bytes b = header();
+  submessage(b, kData, data_body(kWriter, 8, 5, true, kReader, 2));
+  Bytes hb = header();
+  info_dst(hb, prefix(0x30));
+  Bytes body = heartbeat_body(kReader2, kWriter);
+  submessage(hb, kHeartbeat, body);
+  hb[hb.size() - body.size() - 3] |= 0x06;  // final and liveliness flags beside the endianness bit
+  submessage(hb, 0x13, body);               // a HEARTBEAT_FRAG
+  const WriterDatagram d = parse(b), h = parse(hb);
+  ASSERT_EQ(d.samples.size(), 1u);
+  EXPECT_EQ(d.samples[0].sequence, (std::int64_t{2} << 32) + 5);
+  ASSERT_EQ(h.heartbeats.size(), 2u);
+  EXPECT_EQ(h.heartbeats[0].flags, 0x06) << "the endianness bit is not a flag";
+  EXPECT_EQ(h.heartbeats[0].destination, prefix(0x30));
+  EXPECT_EQ(h.heartbeats[1].submessage_id, 0x13);
+  EXPECT_EQ(h.heartbeats[1].flags, 0);
+  EXPECT_FALSE(h.other);
+}
+
+TEST(RtpsDatagram, ADataFragOfSeveralFragmentsIsOther) {
+  Bytes b = header();
+  submessage(b, kDataFrag, data_frag_body(kWriter, 1200, 3, 4, true, 2));
+  EXPECT_TRUE(parse(b).other);
+  EXPECT_EQ(parse(b).samples.size(), 1u);
+  Bytes one = header();
+  submessage(one, kDataFrag, data_frag_body(kWriter, 600, 3, 4, false, 1), false);
+  EXPECT_FALSE(parse(one).other);
+}
+
 TEST(RtpsDatagram, GapsOtherWritersAndReadersTrafficAreOther) {
   Bytes gap = header();
   submessage(gap, kGap, endpoint_body(kWriter, 16));
@@ -101,8 +131,8 @@ TEST(RtpsDatagram, TruncatedSubmessagesAreMalformed) {
   Bytes dst = header();
   submessage(dst, kInfoDst, Bytes(8, 0));  // a prefix is 12 bytes
   EXPECT_TRUE(parse(dst).malformed);
-  Bytes frag = header();  // a DATA_FRAG too short for its first fragment number
-  submessage(frag, kDataFrag, Bytes(20, 0));
+  Bytes frag = header();  // a DATA_FRAG too short for its fragment count
+  submessage(frag, kDataFrag, Bytes(24, 0));
   EXPECT_TRUE(parse(frag).malformed);
   Bytes past = header();
   submessage(past, kHeartbeat, heartbeat_body(kReader, kWriter), true, 200);

@@ -122,6 +122,18 @@ TEST(ShaperQueue, AHeartbeatReplacesTheSameReadersWaitingOneInItsPlace) {
   EXPECT_EQ(order, (std::vector<int>{3, 5, 2, 4, 6})) << "the newer bytes in the older one's place";
 }
 
+TEST(ShaperQueue, FragmentHeartbeatsAreNeverReplaced) {
+  ShaperQueue q;
+  (void)q.push(datagram(1, {1}), parsed({fragment(5, 1)}));
+  EXPECT_EQ(q.push(datagram(2, {1}), parsed({fragment(5, 1)}, {heartbeat()})), QueuedAs::kDuplicate)
+      << "a heartbeat riding with duplicate fragments goes with them (the periodic one says it again)";
+  HeartbeatRef frag = heartbeat();
+  frag.submessage_id = 0x13;  // HEARTBEAT_FRAG: about one sample's fragments
+  (void)q.push(datagram(3, {1}), parsed({}, {frag}));
+  EXPECT_EQ(q.push(datagram(4, {1}), parsed({}, {frag})), QueuedAs::kAdded);
+  EXPECT_EQ(q.size(), 3u);
+}
+
 TEST(ShaperQueue, LanesTakeTurnsEachInOrder) {
   ShaperQueue q;
   for (std::uint8_t i = 0; i < 4; ++i)
@@ -156,12 +168,12 @@ struct NaiveQueue {
     for (const Locator& at : d.destinations)
       for (const SampleRef& s : d.samples) all = all && holds(at, s);
     if (all) return QueuedAs::kDuplicate;
-    if (!p.other && d.samples.empty() && p.heartbeats.size() == 1) {
+    if (!p.other && d.samples.empty() && p.heartbeats.size() == 1 && p.heartbeats[0].submessage_id == 0x07) {
       d.heartbeat_only = p.heartbeats[0];
-      for (auto it = waiting.rbegin(); it != waiting.rend(); ++it) {
-        if (it->heartbeat_only == d.heartbeat_only && it->destinations == d.destinations) {
-          it->cost = d.cost;
-          it->bytes = d.bytes;
+      for (ShapedDatagram& w : waiting) {
+        if (w.heartbeat_only == d.heartbeat_only && w.destinations == d.destinations) {
+          w.cost = d.cost;
+          w.bytes = d.bytes;
           return QueuedAs::kHeartbeatReplaced;
         }
       }
@@ -207,8 +219,10 @@ TEST(ShaperQueue, AgreesWithAFlatListScannedWhole) {
         if (rng() % 2 != 0) samples.back().reader = {};
         if (rng() % 2 != 0) samples.back().destination[0] = 1;
       }
-      const WriterDatagram p =
-          parsed(samples, {heartbeat(static_cast<std::uint8_t>(rng() % 2))}, rng() % 20 == 0);
+      std::vector<HeartbeatRef>
+          hbs;  // heartbeat-only, or fragments with a heartbeat behind them now and then
+      if (samples.empty() || rng() % 4 == 0) hbs.push_back(heartbeat(static_cast<std::uint8_t>(rng() % 2)));
+      const WriterDatagram p = parsed(samples, hbs, rng() % 20 == 0);
       const QueuedAs expected = naive.push(d, p);
       ASSERT_EQ(q.push(std::move(d), p), expected) << "step " << step;
       ++outcomes[expected];

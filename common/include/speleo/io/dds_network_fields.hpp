@@ -34,7 +34,7 @@ struct DdsNetworkFields {
   /// 1..120): one datagram each per announcement, so on a slow link as few as the peers' hosts run
   /// participants (a secured DATA(p) is ~820 B: to 32 ids on 4 peers it filled a 250 kbit/s link).
   std::optional<std::uint32_t> initial_peers_range;
-  /// The participant's discovery lease (s, 0.5..3600): peers and the discovery server drop a participant
+  /// The participant's discovery lease (s, 1..3600): peers and the discovery server drop a participant
   /// they have not heard from for this long. A link outage shorter than it costs no discovery at all (the
   /// reliable writers' queues simply hold and drain); a longer one makes everybody re-discover everybody.
   std::optional<double> lease_duration_s;

@@ -44,7 +44,8 @@ struct HeartbeatRef {
 struct WriterDatagram {
   bool malformed = false;       ///< not RTPS, or a submessage runs past the end / is too short for its fields
   bool carries_writer = false;  ///< a DATA, DATA_FRAG, HEARTBEAT, HEARTBEAT_FRAG or GAP of the writer
-  /// Anything else: a GAP, another writer's or a reader's submessage, an id this parser does not know.
+  /// Anything else: a GAP, another writer's or a reader's submessage, a DATA_FRAG of more than one
+  /// fragment, an id this parser does not know.
   /// INFO_TS, INFO_DST, PAD and vendor-specific submessages (ids 0x80-0xff) are not counted.
   bool other = false;
   std::vector<SampleRef> samples;

@@ -12,9 +12,10 @@
 /// one reader was never served (tests/multihost/fault_test.cpp, 2026-12-21). Here a datagram whose every
 /// DATA / DATA_FRAG is already waiting for each of its destinations (for its reader, or for every reader
 /// there: no INFO_DST, reader id unknown, as Fast DDS sends new samples) is dropped (the waiting copy goes
-/// out first and is the same bytes' worth), and a heartbeat-only datagram replaces the one still waiting for
-/// the same destinations and reader (the newer says all the older did): the queue holds at most the writer's
-/// history once per reader, plus one heartbeat each.
+/// out first and is the same bytes' worth; a heartbeat riding with it is said again by the next periodic
+/// one), and a heartbeat-only datagram (HEARTBEAT, not HEARTBEAT_FRAG) replaces, in its place, the one still
+/// waiting for the same destinations and reader (the newer says all the older did): the queue holds at most
+/// the writer's history once per reader, plus one heartbeat each.
 ///
 /// Lanes: repairs go to one reader at a time, so with one queue a reader whose repairs were asked for second
 /// heard nothing until the first reader's backlog had drained (18 s for 30 keyframes at 0.2 Mbit/s), longer
@@ -53,14 +54,14 @@ struct ShapedDatagram {
 enum class QueuedAs {
   kAdded,             ///< at the back of the queue
   kDuplicate,         ///< dropped: each of its fragments is already waiting for each of its destinations
-  kHeartbeatReplaced  ///< its bytes replaced those of the same reader's waiting heartbeat
+  kHeartbeatReplaced  ///< its bytes replaced those of the same reader's waiting heartbeat, in its place
 };
 
 /// @brief See the file comment. Not thread-safe (the shaper locks around it).
 class ShaperQueue {
  public:
   /// Queues @p d, which @p parsed describes (parse_writer_datagram of its bytes).
-  QueuedAs push(ShapedDatagram d, const WriterDatagram& parsed);
+  [[nodiscard]] QueuedAs push(ShapedDatagram d, const WriterDatagram& parsed);
   /// The oldest datagram of the lane whose turn it is; the queue must not be empty.
   [[nodiscard]] ShapedDatagram pop();
   [[nodiscard]] bool empty() const { return size_ == 0; }

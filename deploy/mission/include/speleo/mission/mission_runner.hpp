@@ -47,8 +47,9 @@ struct MissionOutcome {
   std::vector<RobotOutcome> robots;
   double wall_s = 0.0;
   bool all_settled = false;
-  std::string stop_reason;  ///< settled | duration | signal | robot_failed | mothership_failed
-  bool services_ok = true;  ///< the relay and Earth station (when started) exited 0
+  std::string stop_reason;       ///< settled | duration | signal | robot_failed | mothership_failed
+  bool services_ok = true;       ///< the relay and Earth station (when started) exited 0
+  bool mothership_down = false;  ///< the mission stopped while the mothership waited for its restart
   [[nodiscard]] bool ok() const;
 };
 
