@@ -148,6 +148,26 @@ struct ManagedProcess {
   std::vector<int> earlier_exit_codes;          ///< of the deaths it was restarted after
 };
 
+/// Sends @p signal to @p c when it was started and still runs.
+void signal_child(Child& c, int signal) {
+  c.poll();
+  if (c.pid > 0 && !c.exit_code) kill(c.pid, signal);
+}
+
+/// Waits for @p c (when started) to exit until @p deadline, then SIGKILLs and reaps it (exit 128 + 9).
+/// Returns whether it had to be killed.
+[[nodiscard]] bool reap_child(Child& c, Clock::time_point deadline) {
+  if (c.pid <= 0) return false;
+  for (c.poll(); !c.exit_code && Clock::now() < deadline; c.poll())
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  if (c.exit_code) return false;
+  kill(c.pid, SIGKILL);
+  int status = 0;
+  waitpid(c.pid, &status, 0);
+  c.exit_code = 128 + SIGKILL;
+  return true;
+}
+
 /// Before a restart of @p p: a line in its @p log saying which and after what.
 void note_restart(const std::filesystem::path& log, const ManagedProcess& p) {
   std::ofstream(log, std::ios::app) << "--- speleo-mission: restart " << p.earlier_exit_codes.size()
@@ -365,88 +385,30 @@ MissionOutcome run_mission(const MissionOptions& mission_in, const RunOptions& r
     started.push_back(procs[i].started);
   }
 
-  // Stop: SIGTERM to all, then wait for each up to stop_timeout_s, then SIGKILL.
-  for (Child& c : children) {
-    if (c.pid > 0 && !c.exit_code) kill(c.pid, SIGTERM);
-  }
+  // Stop: SIGTERM to all robots, then wait for each up to stop_timeout_s, then SIGKILL; then the relay chain,
+  // the mothership (a final export) and the discovery server.
+  for (Child& c : children) signal_child(c, SIGTERM);
   const auto stop_deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                 std::chrono::duration<double>(mission.stop_timeout_s));
   std::vector<bool> killed(children.size(), false);
-  while (true) {
-    bool running = false;
-    for (Child& c : children) {
-      c.poll();
-      if (c.pid > 0 && !c.exit_code) running = true;
-    }
-    if (!running) break;
-    if (Clock::now() >= stop_deadline) {
-      for (std::size_t i = 0; i < children.size(); ++i) {
-        if (children[i].pid > 0 && !children[i].exit_code) {
-          kill(children[i].pid, SIGKILL);
-          killed[i] = true;
-          int status = 0;
-          waitpid(children[i].pid, &status, 0);
-          children[i].exit_code = 128 + SIGKILL;
-        }
-      }
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  for (auto& [name, c] : services) {
-    c.poll();
-    if (c.pid > 0 && !c.exit_code) kill(c.pid, SIGTERM);
-  }
-  for (auto& [name, c] : services) {
-    while (c.pid > 0 && !c.exit_code && Clock::now() < stop_deadline + std::chrono::seconds(5)) {
-      c.poll();
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    if (c.pid > 0 && !c.exit_code) {
-      kill(c.pid, SIGKILL);
-      int status = 0;
-      waitpid(c.pid, &status, 0);
-      c.exit_code = 128 + SIGKILL;
-    }
-  }
+  for (std::size_t i = 0; i < children.size(); ++i) killed[i] = reap_child(children[i], stop_deadline);
+  for (auto& [name, c] : services) signal_child(c, SIGTERM);
+  for (auto& [name, c] : services) (void)reap_child(c, stop_deadline + std::chrono::seconds(5));
   // Stopped while the mothership waited for its restart: it made no final export.
   outcome.mothership_down = mothership_proc.restart_at.has_value();
   if (outcome.mothership_down) out << "  mothership down at the stop (its restart was pending)" << std::endl;
   Child& mothership = mothership_proc.child;
   if (mothership.pid > 0) {
-    mothership.poll();
-    if (!mothership.exit_code) kill(mothership.pid, SIGTERM);
-    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                             std::chrono::duration<double>(mission.stop_timeout_s + 20.0));
-    while (!mothership.exit_code && Clock::now() < deadline) {
-      mothership.poll();
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    if (!mothership.exit_code) {
-      kill(mothership.pid, SIGKILL);
-      int status = 0;
-      waitpid(mothership.pid, &status, 0);
-      mothership.exit_code = 128 + SIGKILL;
-    }
+    signal_child(mothership, SIGTERM);
+    (void)reap_child(mothership,
+                     Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(mission.stop_timeout_s + 20.0)));
     if (*mothership.exit_code != 0)
       out << "  mothership exited " << *mothership.exit_code << " (see mothership/mothership.log)"
           << std::endl;
   }
-  if (discovery.pid > 0) {
-    discovery.poll();
-    if (!discovery.exit_code) kill(discovery.pid, SIGINT);  // it shuts down on SIGINT, ignores SIGTERM
-    const auto deadline = Clock::now() + std::chrono::seconds(5);
-    while (!discovery.exit_code && Clock::now() < deadline) {
-      discovery.poll();
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-    if (!discovery.exit_code) {
-      kill(discovery.pid, SIGKILL);
-      int status = 0;
-      waitpid(discovery.pid, &status, 0);
-      discovery.exit_code = 128 + SIGKILL;
-    }
-  }
+  signal_child(discovery, SIGINT);  // it shuts down on SIGINT, ignores SIGTERM
+  (void)reap_child(discovery, Clock::now() + std::chrono::seconds(5));
   outcome.wall_s = elapsed();
 
   nlohmann::json report = {{"mission", mission.name},
